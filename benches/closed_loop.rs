@@ -17,11 +17,12 @@
 use criterion::{black_box, BatchSize, BenchmarkId, Criterion, Throughput};
 use dip::fastmath;
 use dip::linearize::linearize;
+use dip::lockstep::Isa;
 use dip::lqr::lqr;
 use dip::model::{InputKind, Model, State};
 use dip::motor::Motor;
 use dip::sim::{simulate, SimConfig, Simulator};
-use dip::sweep::{Batch, BatchSpec, Swept};
+use dip::sweep::{Batch, BatchSpec, Simd, Swept};
 use nalgebra::{DMatrix, Matrix2x4};
 use std::time::Instant;
 
@@ -273,6 +274,53 @@ fn batch_benches(c: &mut Criterion) {
     group.finish();
 }
 
+/// ns per run-step of `batch` on `threads` threads, best of 3.
+fn per_run_step(batch: &Batch, threads: usize) -> f64 {
+    let steps = (batch.len() * batch.n_steps()) as f64;
+    let best = (0..3)
+        .map(|_| {
+            let start = Instant::now();
+            black_box(batch.run(Some(threads)).unwrap());
+            start.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min);
+    best / steps * 1e9
+}
+
+/// The batch of [`batch_benches`] on each instruction set this CPU has, and one run at a
+/// time (`simd = off`), on 1 thread and on all cores.
+fn batch_summary() {
+    const RUNS: usize = 10_000;
+    let model = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
+    let x0: Vec<State> = (0..RUNS)
+        .map(|i| State::new(0.1 + 1e-6 * i as f64, 0.0, -0.1, 0.0))
+        .collect();
+    let mut spec = BatchSpec::new(model, State::from(X0), SimConfig::new(1.0, 1e-4));
+    spec.x0 = Swept::new("x0", vec![RUNS], x0).unwrap();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!(
+        "batch of {RUNS} LQR runs of 1 s at dt = 1e-4 (uniform rods), ns per run-step, best of 3:"
+    );
+    let mut modes = vec![("one run at a time", Simd::Off)];
+    for isa in [Isa::Sse2, Isa::Avx2, Isa::Avx512] {
+        if isa.is_available() {
+            modes.push((isa.name(), Simd::Isa(isa)));
+        }
+    }
+    // DIP_BENCH_BATCH=avx512 (say) measures one mode only, for a profiler.
+    let only = std::env::var("DIP_BENCH_BATCH").ok();
+    for (name, simd) in modes {
+        if only.as_deref().is_some_and(|o| o != name) {
+            continue;
+        }
+        spec.simd = simd;
+        let batch = Batch::new(spec.clone()).unwrap();
+        let one = per_run_step(&batch, 1);
+        let all = per_run_step(&batch, cores);
+        println!("  {name:<18} 1 thread {one:6.1}   {cores} threads {all:6.1}");
+    }
+}
+
 fn main() {
     let mut c = Criterion::default().configure_from_args();
     step_benches(&mut c);
@@ -280,4 +328,5 @@ fn main() {
     batch_benches(&mut c);
     c.final_summary();
     summary();
+    batch_summary();
 }

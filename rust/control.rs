@@ -11,10 +11,19 @@
 //! LQR-stabilized pendulum, is this with `K` from `lqr` and the PID output as the loop's
 //! reference input.
 
+use crate::lanes::Real;
 use crate::model::{InputKind, State, Vec2};
 use crate::pid::{Pid, PidState};
 use crate::plant::{mechanical, Plant};
 use nalgebra::{Matrix2x4, SVector};
+
+/// `u_ref - K e`, each row summed in index order: the one formula for single runs and for
+/// runs in lock-step (so that both give the same bits).
+#[inline(always)]
+pub fn state_feedback<T: Real>(k: [[T; 4]; 2], u_ref: (T, T), e: [T; 4]) -> (T, T) {
+    let row = |k: [T; 4]| k[0] * e[0] + k[1] * e[1] + k[2] * e[2] + k[3] * e[3];
+    (u_ref.0 - row(k[0]), u_ref.1 - row(k[1]))
+}
 
 /// A validated controller with its running state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -67,7 +76,18 @@ impl Controller {
     ) -> (Vec2, Vec2) {
         let xm = mechanical(x);
         let mut u = match &self.k {
-            Some(k) => self.u_ref - k * (xm - self.x_ref),
+            Some(k) => {
+                let e = xm - self.x_ref;
+                let (u1, u2) = state_feedback(
+                    [
+                        [k[(0, 0)], k[(0, 1)], k[(0, 2)], k[(0, 3)]],
+                        [k[(1, 0)], k[(1, 1)], k[(1, 2)], k[(1, 3)]],
+                    ],
+                    (self.u_ref[0], self.u_ref[1]),
+                    [e[0], e[1], e[2], e[3]],
+                );
+                Vec2::new(u1, u2)
+            }
             None => self.u_ref,
         };
         let mut pid_out = [(0.0, 0.0, 0.0); 2];

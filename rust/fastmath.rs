@@ -51,6 +51,8 @@
 //! [`sin_cos2`] is the form to use once the caller's closure is inlined for certain
 //! (`#[inline(always)]` on the closure handed to `rk4_step`): 74 ns per step.
 
+use crate::lanes::{Lanes, Real};
+
 /// Beyond this `|x|` (and for NaN and ±∞) [`sin_cos`] calls the standard library.
 /// The reduction is exact in its first steps up to `|k| < 2^20` (`|x| ≈ 1.6e6`); the error
 /// analysis above is done for `|x| <= 1e5`.
@@ -155,32 +157,61 @@ fn reduced(x: f64) -> (f64, f64) {
     if !in_range {
         return x.sin_cos();
     }
-    let t = x * INV_PIO2 + ROUND_SHIFT;
-    // The nearest integer to x 2/π (+0.0 for x = -0.0, which keeps sin(-0.0) = -0.0 below).
-    let k = t - ROUND_SHIFT;
-    let q = t.to_bits() & 3;
+    reduced_in_range(x)
+}
 
-    let a = x - k * PIO2_1; // exact
-    let p2 = k * PIO2_2; // exact
+/// [`sin_cos`] of every lane of `x`, with the bits of the scalar function in each lane: the
+/// same kernels and reduction, lane by lane, and the standard library in the lanes outside
+/// the fast range (NaN, ±∞, `|x| > FAST_RANGE`).
+#[inline(always)]
+pub fn sin_cos_lanes<const L: usize>(x: Lanes<L>) -> (Lanes<L>, Lanes<L>) {
+    if x.abs().all_le(SMALL) {
+        // The common case of a balancing pendulum; the full path with k = 0 has these bits.
+        return kernel_sin_cos(x, Lanes::splat(0.0));
+    }
+    let (mut s, mut c) = reduced_in_range(x);
+    for i in 0..L {
+        // Written so that NaN takes this branch too.
+        let in_range = x.0[i].abs() <= FAST_RANGE;
+        if !in_range {
+            (s.0[i], c.0[i]) = x.0[i].sin_cos();
+        }
+    }
+    (s, c)
+}
+
+/// Cody–Waite reduction, kernels and quadrant, for `|x| <= FAST_RANGE` (any other lane gets
+/// a meaningless value).
+#[inline(always)]
+fn reduced_in_range<T: Real>(x: T) -> (T, T) {
+    let t = x * T::splat(INV_PIO2) + T::splat(ROUND_SHIFT);
+    // The nearest integer to x 2/π (+0.0 for x = -0.0, which keeps sin(-0.0) = -0.0 below).
+    let k = t - T::splat(ROUND_SHIFT);
+
+    let a = x - k * T::splat(PIO2_1); // exact
+    let p2 = k * T::splat(PIO2_2); // exact
     let b = a - p2;
     let eb = (a - b) - p2; // Fast2Sum: a - p2 = b + eb exactly
-    let p3 = k * PIO2_2T;
+    let p3 = k * T::splat(PIO2_2T);
     let hi = b - p3;
     let bb = hi - b;
     let e3 = (b - (hi - bb)) + (-p3 - bb); // TwoSum: b - p3 = hi + e3 exactly
     let lo = e3 + eb;
 
     let (s, c) = kernel_sin_cos(hi, lo);
-
-    // Quadrant: swap for odd q, then negate sin for q in {2, 3}, cos for q in {1, 2}.
-    let odd = q & 1 == 1;
-    let (sv, cv) = (if odd { c } else { s }, if odd { s } else { c });
-    let sin_sign = (q & 2) << 62;
-    let cos_sign = ((q + 1) & 2) << 62;
-    (
-        f64::from_bits(sv.to_bits() ^ sin_sign),
-        f64::from_bits(cv.to_bits() ^ cos_sign),
-    )
+    // The quadrant k mod 4 is in the low bits of the rounding sum `t`: swap for odd q, then
+    // negate sin for q in {2, 3}, cos for q in {1, 2}.
+    s.zip3(c, t, |s, c, t| {
+        // Integer selects, no branch: the lane loop vectorises.
+        let q = t.to_bits() & 3;
+        let odd = 0u64.wrapping_sub(q & 1);
+        let (sb, cb) = (s.to_bits(), c.to_bits());
+        let sv = (cb & odd) | (sb & !odd);
+        let cv = (sb & odd) | (cb & !odd);
+        let sin_sign = (q & 2) << 62;
+        let cos_sign = ((q + 1) & 2) << 62;
+        (f64::from_bits(sv ^ sin_sign), f64::from_bits(cv ^ cos_sign))
+    })
 }
 
 /// fdlibm's `__kernel_sin(x, y, 1)` and `__kernel_cos(x, y)` for `|x| <~ π/4`,
@@ -189,22 +220,23 @@ fn reduced(x: f64) -> (f64, f64) {
 /// dependent operations is shorter (about 8 instead of 11 for sin): in the simulator each
 /// RK4 stage waits for this result.
 #[inline(always)]
-fn kernel_sin_cos(x: f64, y: f64) -> (f64, f64) {
+fn kernel_sin_cos<T: Real>(x: T, y: T) -> (T, T) {
+    let k = T::splat;
     let z = x * x;
     let w = z * z;
     let v = z * x;
     // sin: x + (y (1 - z/2) + S1 v + v z r), fdlibm's
     // `x - ((z (y/2 - v r) - y) - v S1)` regrouped; the early terms wait for no polynomial.
-    let rs = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
-    let early = (0.5 * z - 1.0) * y - v * S1;
+    let rs = k(S2) + z * (k(S3) + z * k(S4)) + z * w * (k(S5) + z * k(S6));
+    let early = (k(0.5) * z - k(1.0)) * y - v * k(S1);
     let s = x - (early - (v * z) * rs);
     // cos: 1 - z/2 + z^2 (C1 + C2 z + ... + C6 z^5), the tail of `1 - z/2` kept exactly;
     // the polynomial by Estrin's scheme in w = z^2.
     let w3 = w * w * w;
-    let zrc = (w * (C1 + z * C2) + (w * w) * (C3 + z * C4)) + w3 * (C5 + z * C6);
-    let hz = 0.5 * z;
-    let one_minus_hz = 1.0 - hz;
-    let c = one_minus_hz + ((((1.0 - one_minus_hz) - hz) - x * y) + zrc);
+    let zrc = (w * (k(C1) + z * k(C2)) + (w * w) * (k(C3) + z * k(C4))) + w3 * (k(C5) + z * k(C6));
+    let hz = k(0.5) * z;
+    let one_minus_hz = k(1.0) - hz;
+    let c = one_minus_hz + ((((k(1.0) - one_minus_hz) - hz) - x * y) + zrc);
     (s, c)
 }
 
@@ -501,6 +533,50 @@ mod tests {
         }
         let (p, q) = sin_cos2(f64::NAN, 0.5);
         assert!(p.0.is_nan() && p.1.is_nan() && q == sin_cos(0.5));
+    }
+
+    #[test]
+    fn lanes_have_the_bits_of_the_scalar_function() {
+        let mut rng = XorShift(4242);
+        let bits = |v: (f64, f64)| (v.0.to_bits(), v.1.to_bits());
+        let specials = [
+            0.0,
+            -0.0,
+            TINY,
+            -TINY,
+            f64::from_bits(1),
+            SMALL,
+            -f64::from_bits(SMALL.to_bits() + 1),
+            FAST_RANGE,
+            -f64::from_bits(FAST_RANGE.to_bits() + 1),
+            1e300,
+            f64::NAN,
+            f64::INFINITY,
+            -f64::INFINITY,
+            6411027962775774.0 * (-47f64).exp2(),
+        ];
+        for i in 0..100_000 {
+            let w = [0.2, 1.0, 4.0, 1e3, 2e5][i % 5];
+            let mut x = [0.0; 8];
+            for v in &mut x {
+                *v = (2.0 * rng.next() - 1.0) * w;
+            }
+            // Now and then a special value in a random lane, among ordinary ones.
+            if i % 7 == 0 {
+                x[i % 8] = specials[(i / 7) % specials.len()];
+            }
+            let (s, c) = sin_cos_lanes(Lanes(x));
+            for j in 0..8 {
+                assert_eq!(
+                    bits((s.0[j], c.0[j])),
+                    bits(sin_cos(x[j])),
+                    "lane {j}: {:e}",
+                    x[j]
+                );
+            }
+            let (s, c) = sin_cos_lanes(Lanes([x[0], x[1]]));
+            assert_eq!(bits((s.0[1], c.0[1])), bits(sin_cos(x[1])), "{:e}", x[1]);
+        }
     }
 
     #[test]

@@ -10,6 +10,7 @@
 //! The model holds no state: every function takes the state it works on.
 
 use crate::error::{check_nonneg, Error, Result};
+use crate::lanes::Real;
 use nalgebra::{Matrix2, Vector2, Vector4};
 
 /// Standard gravity, m/s^2 (the paper's value).
@@ -163,6 +164,82 @@ pub struct Model {
     pub(crate) b2: f64,
     /// Link lengths for kinematics and plots, when known (`None` for raw coefficients).
     pub(crate) lengths: Option<(f64, f64)>,
+}
+
+/// A model's coefficients as one number per coefficient: one run (`T = f64`), or one lane
+/// per run ([`crate::lanes::Lanes`]) for runs in lock-step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lumped<T> {
+    pub p1: T,
+    pub p2: T,
+    pub p3: T,
+    pub p4: T,
+    pub p5: T,
+    pub p6: T,
+    pub b1: T,
+    pub b2: T,
+}
+
+impl<T: Real> Lumped<T> {
+    /// `T` built lane by lane from the model `model(lane)` (lane 0 for `f64`).
+    #[inline(always)]
+    pub fn from_fn<'a>(model: impl Fn(usize) -> &'a Model) -> Self {
+        let c = |f: fn(&Model) -> f64| T::from_fn(|i| f(model(i)));
+        Lumped {
+            p1: c(|m| m.p1),
+            p2: c(|m| m.p2),
+            p3: c(|m| m.p3),
+            p4: c(|m| m.p4),
+            p5: c(|m| m.p5),
+            p6: c(|m| m.p6),
+            b1: c(|m| m.b1),
+            b2: c(|m| m.b2),
+        }
+    }
+}
+
+/// Generalized joint-friction forces at rates `w1 = a1'`, `w2 = a2'`.
+#[inline(always)]
+fn friction_forces<T: Real>(p: &Lumped<T>, w1: T, w2: T) -> (T, T) {
+    let t1 = -p.b1 * w1;
+    let t2 = -p.b2 * (w2 - w1);
+    (t1 - t2, t2)
+}
+
+/// Coriolis/centrifugal + gravity + friction (generalized), from `sin a1`, `sin a2`,
+/// `sin(a1 - a2)`.
+#[inline(always)]
+fn bias<T: Real>(p: &Lumped<T>, w1: T, w2: T, s1: T, s2: T, s12: T) -> (T, T) {
+    let (f1, f2) = friction_forces(p, w1, w2);
+    (
+        -p.p3 * s12 * w2 * w2 + p.p4 * s1 + f1,
+        p.p3 * s12 * w1 * w1 + p.p5 * s2 + f2,
+    )
+}
+
+/// `[a1'', a2'']` from `(sin a1, cos a1)`, `(sin a2, cos a2)`, the rates and the generalized
+/// torques `(m1, m2)`: the one formula behind [`Model::accel`] and the lock-step batch.
+#[inline(always)]
+pub fn accel<T: Real>(
+    p: &Lumped<T>,
+    (s1, c1): (T, T),
+    (s2, c2): (T, T),
+    w1: T,
+    w2: T,
+    m1: T,
+    m2: T,
+) -> (T, T) {
+    // sin/cos of the difference from the two pairs: saves a third sin_cos per stage.
+    let s12 = s1 * c2 - c1 * s2;
+    let c12 = c1 * c2 + s1 * s2;
+    let (h1, h2) = bias(p, w1, w2, s1, s2, s12);
+    let (r1, r2) = (h1 + m1, h2 + m2);
+    let off = p.p3 * c12 + p.p6;
+    let inv_det = T::splat(1.0) / (p.p1 * p.p2 - off * off);
+    (
+        (p.p2 * r1 - off * r2) * inv_det,
+        (p.p1 * r2 - off * r1) * inv_det,
+    )
 }
 
 /// The smallest `det(M) / (p1 p2)` accepted: below it the mass matrix is numerically singular
@@ -357,24 +434,18 @@ impl Model {
         Matrix2::new(self.p1, off, off, self.p2)
     }
 
-    /// Generalized joint-friction forces at rates `w1 = a1'`, `w2 = a2'`.
+    /// The coefficients as numbers of type `T` (every lane the same).
     #[inline(always)]
-    pub(crate) fn friction_forces(&self, w1: f64, w2: f64) -> Vec2 {
-        let t1 = -self.b1 * w1;
-        let t2 = -self.b2 * (w2 - w1);
-        Vec2::new(t1 - t2, t2)
+    pub fn lumped<T: Real>(&self) -> Lumped<T> {
+        Lumped::from_fn(|_| self)
     }
 
     /// Right-hand side `h(x) = Coriolis/centrifugal + gravity + friction` (generalized),
     /// from precomputed `sin a1`, `sin a2`, `sin(a1-a2)`.
     #[inline(always)]
     fn bias(&self, x: &State, s1: f64, s2: f64, s12: f64) -> Vec2 {
-        let (w1, w2) = (x[1], x[3]);
-        let f = self.friction_forces(w1, w2);
-        Vec2::new(
-            -self.p3 * s12 * w2 * w2 + self.p4 * s1 + f[0],
-            self.p3 * s12 * w1 * w1 + self.p5 * s2 + f[1],
-        )
+        let (h1, h2) = bias(&self.lumped(), x[1], x[3], s1, s2, s12);
+        Vec2::new(h1, h2)
     }
 
     /// Angular accelerations `[a1'', a2'']` for state `x` and generalized torques `m`.
@@ -384,17 +455,11 @@ impl Model {
     #[inline(always)]
     pub fn accel(&self, x: &State, m: Vec2) -> Vec2 {
         // The crate's own sine/cosine (within 1 ulp of std, the same bits on every machine).
-        let ((s1, c1), (s2, c2)) = crate::fastmath::sin_cos2(x[0], x[2]);
-        // sin/cos of the difference from the two pairs: saves a third sin_cos per stage.
-        let s12 = s1 * c2 - c1 * s2;
-        let c12 = c1 * c2 + s1 * s2;
-        let r = self.bias(x, s1, s2, s12) + m;
-        let off = self.p3 * c12 + self.p6;
-        let inv_det = 1.0 / (self.p1 * self.p2 - off * off);
-        Vec2::new(
-            (self.p2 * r[0] - off * r[1]) * inv_det,
-            (self.p1 * r[1] - off * r[0]) * inv_det,
-        )
+        // Both angles in one 2-lane vector: half the polynomial instructions of two calls.
+        let (s, c) = crate::fastmath::sin_cos_lanes(crate::lanes::Lanes([x[0], x[2]]));
+        let (sc1, sc2) = ((s.0[0], c.0[0]), (s.0[1], c.0[1]));
+        let (a1, a2) = accel(&self.lumped(), sc1, sc2, x[1], x[3], m[0], m[1]);
+        Vec2::new(a1, a2)
     }
 
     /// Accelerations for an input of the given kind.

@@ -36,6 +36,7 @@ use crate::control::Controller;
 use crate::error::{Error, Result};
 use crate::integrate::rk4_step;
 use crate::linearize::linearize;
+use crate::lockstep::{run_group, Isa, LaneRun, Schedule};
 use crate::lqr::lqr;
 use crate::model::{InputKind, Model, State, Vec2};
 use crate::motor::Motor;
@@ -55,7 +56,7 @@ pub const DEFAULT_Q: [f64; 4] = [1.0, 0.0, 1.0, 0.0];
 pub const DEFAULT_R: [f64; 2] = [1.0, 1.0];
 
 /// Plant steps between two looks at the stop flag inside a run.
-const STOP_CHECK_STEPS: usize = 4096;
+pub(crate) const STOP_CHECK_STEPS: usize = 4096;
 
 /// One argument's values over a batch shape, in C order (`values.len()` is the product of
 /// `shape`; an empty shape is one value for every run).
@@ -150,6 +151,57 @@ pub struct BatchSpec {
     pub settle_tol: f64,
     /// Keep a decimated log (every this many plant steps, and the last sample); `None`: none.
     pub log_every: Option<usize>,
+    /// How runs that can share vector lanes are run (the results are the same bits).
+    pub simd: Simd,
+}
+
+/// Whether a batch runs its eligible runs (bare links, no PID) in lock-step groups.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Simd {
+    /// The widest instruction set of this CPU ([`Isa::detect`]).
+    #[default]
+    Auto,
+    /// Every run on its own (the one-run simulator).
+    Off,
+    /// This instruction set (an error if the CPU lacks it).
+    Isa(Isa),
+}
+
+impl Simd {
+    /// Parses `"auto"`, `"off"`, `"sse2"`, `"avx2"` or `"avx512"`.
+    pub fn parse(name: &str) -> Result<Simd> {
+        Ok(match name {
+            "auto" => Simd::Auto,
+            "off" => Simd::Off,
+            "sse2" => Simd::Isa(Isa::Sse2),
+            "avx2" => Simd::Isa(Isa::Avx2),
+            "avx512" => Simd::Isa(Isa::Avx512),
+            other => {
+                return Err(Error::invalid(
+                    "simd",
+                    format!("{other:?}"),
+                    "\"auto\", \"off\", \"sse2\", \"avx2\" or \"avx512\"",
+                ))
+            }
+        })
+    }
+
+    /// The instruction set to use, if any; an error if the CPU lacks the one asked for.
+    pub fn resolve(self) -> Result<Option<Isa>> {
+        match self {
+            Simd::Auto => Ok(Some(Isa::detect())),
+            Simd::Off => Ok(None),
+            Simd::Isa(isa) if isa.is_available() => Ok(Some(isa)),
+            Simd::Isa(isa) => Err(Error::invalid(
+                "simd",
+                format!("{:?}", isa.name()),
+                &format!(
+                    "an instruction set this CPU has (at most {:?})",
+                    Isa::detect().name()
+                ),
+            )),
+        }
+    }
 }
 
 impl BatchSpec {
@@ -167,6 +219,7 @@ impl BatchSpec {
             v_max: None,
             settle_tol: 1e-3,
             log_every: None,
+            simd: Simd::Auto,
         }
     }
 }
@@ -309,6 +362,7 @@ pub fn status_code(status: &Status) -> i8 {
 #[derive(Debug, Clone)]
 pub struct Batch {
     spec: BatchSpec,
+    isa: Option<Isa>,
     shape: Vec<usize>,
     len: usize,
     n_steps: usize,
@@ -325,6 +379,12 @@ struct Lookups {
     control_dt: Option<Lookup>,
     gear: Option<Lookup>,
     v_max: Option<Lookup>,
+}
+
+/// What one thread runs at a time.
+enum Work<'p> {
+    One(&'p Plan),
+    Group(Isa, Vec<&'p Plan>),
 }
 
 /// What a designed gain depends on: offsets into links, gear, q, r.
@@ -450,8 +510,10 @@ impl Batch {
             },
             Err(e) => return Err(e),
         };
+        let isa = spec.simd.resolve()?;
         Ok(Batch {
             spec,
+            isa,
             shape,
             len,
             n_steps,
@@ -670,11 +732,16 @@ impl Batch {
             let plans = plans
                 .into_iter()
                 .collect::<std::result::Result<Vec<_>, _>>()?;
-            Ok(plans
+            let work = self.work_items(&plans);
+            let done: Vec<Vec<Option<Outcome>>> = work
                 .into_par_iter()
                 .with_max_len(1)
-                .map(|p| self.execute(&p, stop))
-                .collect())
+                .map(|w| match w {
+                    Work::One(p) => vec![self.execute(p, stop)],
+                    Work::Group(isa, ps) => self.execute_group(isa, &ps, stop),
+                })
+                .collect();
+            Ok(done.into_iter().flatten().collect())
         };
         // Our own pool even for "all cores" (not rayon's global one): it is rebuilt in a
         // forked child, the global pool would hang there.
@@ -696,6 +763,60 @@ impl Batch {
             .into_iter()
             .map(|o| o.expect("nothing stops a run without the stop flag"))
             .collect())
+    }
+
+    /// The plans cut into what one thread runs at a time: lock-step groups of consecutive
+    /// runs that can share lanes (bare links, no PID, the same controller period), and
+    /// single runs, in run order.
+    fn work_items<'p>(&self, plans: &'p [Plan]) -> Vec<Work<'p>> {
+        let Some(isa) = self.isa else {
+            return plans.iter().map(Work::One).collect();
+        };
+        let control_every = |p: &Plan| (p.controller.ts / p.cfg.dt).round() as usize;
+        let mut work = Vec::new();
+        for p in plans {
+            if p.cfg.motors.is_some() || p.cfg.pid.is_some() {
+                work.push(Work::One(p));
+                continue;
+            }
+            match work.last_mut() {
+                Some(Work::Group(_, g))
+                    if g.len() < isa.lanes() && control_every(g[0]) == control_every(p) =>
+                {
+                    g.push(p)
+                }
+                _ => work.push(Work::Group(isa, vec![p])),
+            }
+        }
+        work
+    }
+
+    fn execute_group(&self, isa: Isa, plans: &[&Plan], stop: &AtomicBool) -> Vec<Option<Outcome>> {
+        let (p, c) = (plans[0], &plans[0].controller);
+        let schedule = Schedule {
+            n_steps: p.n_steps,
+            control_every: (c.ts / p.cfg.dt).round() as usize,
+            dt: p.cfg.dt,
+            angle_limit: p.cfg.angle_limit.unwrap_or(f64::INFINITY),
+            x_ref: c.x_ref,
+            u_max: c.u_max,
+            input: c.input,
+            tol2: self.spec.settle_tol * self.spec.settle_tol,
+            log_every: self.spec.log_every,
+            samples: self.samples(),
+        };
+        let runs: Vec<LaneRun> = plans
+            .iter()
+            .map(|p| LaneRun {
+                model: p.model,
+                x0: p.x0,
+                k: p.cfg.k.expect("every batch run has a gain"),
+                u_ref: p.controller.u_ref,
+                q: p.q,
+                r: p.r,
+            })
+            .collect();
+        run_group(isa, &schedule, &runs, stop)
     }
 
     fn execute(&self, p: &Plan, stop: &AtomicBool) -> Option<Outcome> {
@@ -1251,6 +1372,74 @@ mod tests {
             );
             assert!(o.peak_voltage[0] > 0.0 && o.peak_current[0] > 0.0);
         }
+    }
+
+    #[test]
+    fn lock_step_groups_equal_simulate_on_every_instruction_set() {
+        // Runs that complete, settle, fall past the angle limit at different times, saturate,
+        // and one whose gain makes the state overflow (non-finite), over several models, in
+        // joint input, with a controller slower than the plant and a log.
+        let mut base = SimConfig::new(1.5, 1e-3);
+        base.angle_limit = Some(1.0);
+        base.u_max = Some(Vec2::new(2.0, f64::INFINITY));
+        base.control_dt = Some(2e-3);
+        base.input = InputKind::Joint;
+        base.x_ref = State::new(0.05, 0.0, -0.02, 0.0);
+        let a: Vec<State> = (0..11)
+            .map(|i| State::new(-0.9 + 0.17 * i as f64, 0.1, 0.4 - 0.05 * i as f64, -0.2))
+            .collect();
+        let model = Model::uniform_rods(0.5, 0.4, 1.0, 0.8).unwrap();
+        let k = design_lqr(
+            &model,
+            None,
+            &base.x_ref,
+            InputKind::Joint,
+            DEFAULT_Q,
+            DEFAULT_R,
+        )
+        .unwrap();
+        let mut spec = BatchSpec::new(model, State::zeros(), base.clone());
+        spec.x0 = Swept::new("x0", vec![11, 1], a.clone()).unwrap();
+        spec.links = Links::UniformRods {
+            m1: Swept::new("m1", vec![2], vec![0.5, 0.7]).unwrap(),
+            m2: Swept::scalar("m2", 0.4),
+            l1: Swept::scalar("l1", 1.0),
+            l2: Swept::scalar("l2", 0.8),
+        };
+        spec.k = Some(Swept::new("K", vec![2], vec![k, k * 1e150]).unwrap());
+        spec.log_every = Some(13);
+        let mut isas = vec![Simd::Off];
+        isas.extend(
+            [Isa::Sse2, Isa::Avx2, Isa::Avx512]
+                .into_iter()
+                .filter(|i| i.is_available())
+                .map(Simd::Isa),
+        );
+        let mut statuses = std::collections::HashSet::new();
+        for simd in isas {
+            spec.simd = simd;
+            let batch = Batch::new(spec.clone()).unwrap();
+            let out = batch.run(Some(2)).unwrap();
+            assert_eq!(out.len(), 22);
+            for (i, o) in out.iter().enumerate() {
+                let (x0, m1, gain) = (a[i / 2], [0.5, 0.7][i % 2], [k, k * 1e150][i % 2]);
+                let model = Model::uniform_rods(m1, 0.4, 1.0, 0.8).unwrap();
+                let mut cfg = base.clone();
+                cfg.k = Some(gain);
+                same(o, &from_log(&model, &x0, &cfg, DEFAULT_Q, DEFAULT_R, 1e-3));
+                cfg.log_every = 13;
+                let tr = simulate(&model, &x0, &cfg).unwrap();
+                let log = o.log.as_ref().unwrap();
+                assert_eq!(
+                    (&log.t, &log.x, &log.u),
+                    (&tr.t, &tr.x, &tr.u),
+                    "{simd:?} run {i}"
+                );
+                statuses.insert(o.status_code());
+            }
+        }
+        // Every way a lane can end was exercised.
+        assert_eq!(statuses, [0, 1, 2].into_iter().collect());
     }
 
     #[test]

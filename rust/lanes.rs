@@ -1,0 +1,246 @@
+//! Numbers that are one `f64` or `L` of them side by side, for code written once and run
+//! either on one run or on `L` runs in lock-step (structure of arrays).
+//!
+//! The hot arithmetic of the crate (the sine/cosine kernels, `Model`'s accelerations, the
+//! controller's feedback) is generic over [`Real`]. [`f64`] is one run; [`Lanes`] is `L`
+//! runs, each lane doing exactly the IEEE-754 operations the scalar code does, in the same
+//! order. So a lane's result has the same bits as the scalar result: a vectorised batch
+//! equals its runs one by one by construction, not by a tolerance.
+//!
+//! `Lanes` is plain arrays and loops. Inlined into a function compiled for a wider
+//! instruction set (see `lockstep`), LLVM turns each loop into one or a few vector
+//! instructions; nothing here names an instruction set. There is no `mul_add`: Rust never
+//! fuses `a * b + c` on its own, so enabling AVX2 or AVX-512 changes speed, never bits.
+
+use std::ops::{Add, Div, Mul, Neg, Sub};
+
+/// What the generic hot paths need of a number.
+pub trait Real:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    /// The same value in every lane.
+    fn splat(v: f64) -> Self;
+    /// Lane `i` is `f(i)` (`f(0)` for `f64`).
+    fn from_fn(f: impl Fn(usize) -> f64) -> Self;
+    /// `|x|`, lane-wise.
+    fn abs(self) -> Self;
+    /// Whether every lane is `<= bound` (false for NaN).
+    fn all_le(self, bound: f64) -> bool;
+    /// `f64::clamp(self, -lim, lim)` lane-wise (NaN stays NaN). `lim >= 0`, not NaN.
+    fn clamp_sym(self, lim: Self) -> Self;
+    /// `f` applied lane by lane to `(self, b, c)`.
+    fn zip3(self, b: Self, c: Self, f: impl Fn(f64, f64, f64) -> (f64, f64)) -> (Self, Self);
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn from_fn(f: impl Fn(usize) -> f64) -> Self {
+        f(0)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn all_le(self, bound: f64) -> bool {
+        self <= bound
+    }
+    #[inline(always)]
+    fn clamp_sym(self, lim: Self) -> Self {
+        self.clamp(-lim, lim)
+    }
+    #[inline(always)]
+    fn zip3(self, b: Self, c: Self, f: impl Fn(f64, f64, f64) -> (f64, f64)) -> (Self, Self) {
+        f(self, b, c)
+    }
+}
+
+/// `L` values, one per run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(transparent)]
+pub struct Lanes<const L: usize>(pub [f64; L]);
+
+impl<const L: usize> Lanes<L> {
+    /// Lane-wise `if a < b { x } else { y }`.
+    #[inline(always)]
+    pub fn select_lt(a: Self, b: Self, x: Self, y: Self) -> Self {
+        let mut out = y.0;
+        for i in 0..L {
+            // A select on values, not a mask kept in memory: this vectorises.
+            out[i] = if a.0[i] < b.0[i] { x.0[i] } else { y.0[i] };
+        }
+        Lanes(out)
+    }
+
+    /// `self.max(v)` lane-wise, for `self` never NaN: `v` if `v > self`, else `self` (so a
+    /// NaN `v` is ignored, as `f64::max` does).
+    #[inline(always)]
+    pub fn max(self, v: Self) -> Self {
+        Lanes::select_lt(self, v, v, self)
+    }
+
+    /// Whether some lane is `> bound` (NaN is not).
+    #[inline(always)]
+    pub fn any_gt(self, bound: Self) -> bool {
+        self.0
+            .iter()
+            .zip(&bound.0)
+            .fold(false, |any, (v, b)| any | (v > b))
+    }
+
+    /// Lane-wise `self > bound`, for the rare paths.
+    #[inline(always)]
+    pub fn gt(self, bound: Self) -> [bool; L] {
+        let mut out = [false; L];
+        for i in 0..L {
+            out[i] = self.0[i] > bound.0[i];
+        }
+        out
+    }
+
+    /// Whether every lane is `0`.
+    #[inline(always)]
+    pub fn all_zero(self) -> bool {
+        self.0.iter().fold(true, |all, &v| all & (v == 0.0))
+    }
+
+    /// Whether every lane of every value is finite: `x - x` is `0` for a finite `x` and NaN
+    /// otherwise, so one sum and one test cover them all.
+    #[inline(always)]
+    #[allow(clippy::eq_op)]
+    pub fn all_finite<const M: usize>(values: &[Self; M]) -> bool {
+        let mut z = Lanes([0.0; L]);
+        for v in values {
+            z = z + (*v - *v);
+        }
+        z.all_zero()
+    }
+}
+
+macro_rules! lane_op {
+    ($trait:ident, $f:ident, $op:tt) => {
+        #[allow(clippy::assign_op_pattern)]
+        impl<const L: usize> $trait for Lanes<L> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                let mut out = self.0;
+                for i in 0..L {
+                    out[i] = out[i] $op o.0[i];
+                }
+                Lanes(out)
+            }
+        }
+    };
+}
+lane_op!(Add, add, +);
+lane_op!(Sub, sub, -);
+lane_op!(Mul, mul, *);
+lane_op!(Div, div, /);
+
+impl<const L: usize> Neg for Lanes<L> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        let mut out = self.0;
+        for v in &mut out {
+            *v = -*v;
+        }
+        Lanes(out)
+    }
+}
+
+impl<const L: usize> Real for Lanes<L> {
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        Lanes([v; L])
+    }
+    #[inline(always)]
+    fn from_fn(f: impl Fn(usize) -> f64) -> Self {
+        Lanes(std::array::from_fn(f))
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        let mut out = self.0;
+        for v in &mut out {
+            *v = v.abs();
+        }
+        Lanes(out)
+    }
+    #[inline(always)]
+    fn all_le(self, bound: f64) -> bool {
+        // `&`, not `&&`: no branch per lane.
+        self.0.iter().fold(true, |all, &v| all & (v <= bound))
+    }
+    #[inline(always)]
+    fn clamp_sym(self, lim: Self) -> Self {
+        // f64::clamp's two tests in its order, as selects.
+        let lo = -lim;
+        let x = Lanes::select_lt(self, lo, lo, self);
+        Lanes::select_lt(lim, x, lim, x)
+    }
+    #[inline(always)]
+    fn zip3(self, b: Self, c: Self, f: impl Fn(f64, f64, f64) -> (f64, f64)) -> (Self, Self) {
+        let (mut x, mut y) = (self.0, b.0);
+        for i in 0..L {
+            (x[i], y[i]) = f(x[i], b.0[i], c.0[i]);
+        }
+        (Lanes(x), Lanes(y))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clamp_matches_f64_clamp_lane_by_lane() {
+        let xs = [
+            -3.0,
+            -0.0,
+            0.0,
+            2.5,
+            f64::NAN,
+            f64::INFINITY,
+            -f64::INFINITY,
+            1.0,
+        ];
+        let lims = [1.0, 0.0, 0.0, 2.5, 1.0, f64::INFINITY, 2.0, 0.5];
+        let got = Lanes(xs).clamp_sym(Lanes(lims));
+        for i in 0..8 {
+            let want = xs[i].clamp(-lims[i], lims[i]);
+            assert_eq!(got.0[i].to_bits(), want.to_bits(), "lane {i}");
+        }
+    }
+
+    #[test]
+    fn max_matches_f64_max_when_the_first_operand_is_a_number() {
+        let a = Lanes([0.0, 1.0, 2.0, 2.0, -1.0, 5.0]);
+        let b = Lanes([f64::NAN, 3.0, 1.0, -1.0, f64::INFINITY, 5.0]);
+        for i in 0..6 {
+            assert_eq!(a.max(b).0[i].to_bits(), a.0[i].max(b.0[i]).to_bits());
+        }
+    }
+
+    #[test]
+    fn reductions() {
+        assert!(Lanes([1.0, 3.0]).any_gt(Lanes([1.5, 2.5])));
+        assert!(!Lanes([1.0, 2.0]).any_gt(Lanes([1.5, 2.5])));
+        assert!(!Lanes([f64::NAN, 2.0]).any_gt(Lanes([1.5, 2.5])));
+        let x = Lanes([1.0, -3.0, f64::MAX, 0.0]);
+        assert!(Lanes::all_finite(&[x, x]));
+        let y = Lanes([1.0, f64::INFINITY, 0.0, 0.0]);
+        assert!(!Lanes::all_finite(&[x, y]));
+        assert!(!Lanes::all_finite(&[Lanes([-f64::INFINITY])]));
+        assert!(!Lanes::all_finite(&[Lanes([f64::NAN])]));
+    }
+}
