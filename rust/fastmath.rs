@@ -112,7 +112,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         (x, 1.0)
     } else if ax <= SMALL {
         // The angles of a balancing pendulum: no reduction (k = 0).
-        kernel_sin_cos(x, 0.0)
+        kernel_sin_cos0(x)
     } else {
         // NaN fails both tests and goes on too.
         reduced(x)
@@ -136,7 +136,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 pub fn sin_cos2(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
     // `&`, not `&&`: one branch.
     if (a.abs() <= SMALL) & (b.abs() <= SMALL) {
-        (kernel_sin_cos(a, 0.0), kernel_sin_cos(b, 0.0))
+        (kernel_sin_cos0(a), kernel_sin_cos0(b))
     } else {
         sin_cos2_general(a, b)
     }
@@ -167,7 +167,7 @@ fn reduced(x: f64) -> (f64, f64) {
 pub fn sin_cos_lanes<const L: usize>(x: Lanes<L>) -> (Lanes<L>, Lanes<L>) {
     if x.abs().all_le(SMALL) {
         // The common case of a balancing pendulum; the full path with k = 0 has these bits.
-        return kernel_sin_cos(x, Lanes::splat(0.0));
+        return kernel_sin_cos0(x);
     }
     let (mut s, mut c) = reduced_in_range(x);
     for i in 0..L {
@@ -237,6 +237,26 @@ fn kernel_sin_cos<T: Real>(x: T, y: T) -> (T, T) {
     let hz = k(0.5) * z;
     let one_minus_hz = k(1.0) - hz;
     let c = one_minus_hz + ((((k(1.0) - one_minus_hz) - hz) - x * y) + zrc);
+    (s, c)
+}
+
+/// [`kernel_sin_cos`] with no tail (`y = 0`), with its bits: for `|x| <= π/4`,
+/// `(z/2 - 1) y` is a zero and `early = ±0 - v S1` is `-(v S1)` exactly; in the cosine,
+/// `- x y` subtracts a zero from a sum to which the nonzero `zrc` or `1 - z/2` is added next.
+/// Five operations fewer per pair on the hot path (tested against the full kernel).
+#[inline(always)]
+fn kernel_sin_cos0<T: Real>(x: T) -> (T, T) {
+    let k = T::splat;
+    let z = x * x;
+    let w = z * z;
+    let v = z * x;
+    let rs = k(S2) + z * (k(S3) + z * k(S4)) + z * w * (k(S5) + z * k(S6));
+    let s = x - (v * k(-S1) - (v * z) * rs);
+    let w3 = w * w * w;
+    let zrc = (w * (k(C1) + z * k(C2)) + (w * w) * (k(C3) + z * k(C4))) + w3 * (k(C5) + z * k(C6));
+    let hz = k(0.5) * z;
+    let one_minus_hz = k(1.0) - hz;
+    let c = one_minus_hz + (((k(1.0) - one_minus_hz) - hz) + zrc);
     (s, c)
 }
 
@@ -533,6 +553,32 @@ mod tests {
         }
         let (p, q) = sin_cos2(f64::NAN, 0.5);
         assert!(p.0.is_nan() && p.1.is_nan() && q == sin_cos(0.5));
+    }
+
+    #[test]
+    fn the_tail_free_kernel_has_the_bits_of_the_full_kernel() {
+        let mut rng = XorShift(99);
+        let bits = |v: (f64, f64)| (v.0.to_bits(), v.1.to_bits());
+        for i in 0..400_000 {
+            let x = match i % 4 {
+                0 => (2.0 * rng.next() - 1.0) * SMALL,
+                1 => (2.0 * rng.next() - 1.0) * 1e-3,
+                2 => (2.0 * rng.next() - 1.0) * (-60.0 * rng.next()).exp2(),
+                _ => (2.0 * rng.next() - 1.0) * (-1074.0 * rng.next()).exp2(),
+            };
+            assert_eq!(
+                bits(kernel_sin_cos0(x)),
+                bits(kernel_sin_cos(x, 0.0)),
+                "{x:e}"
+            );
+        }
+        for x in [0.0, -0.0, SMALL, -SMALL, TINY, -TINY, f64::from_bits(1)] {
+            assert_eq!(
+                bits(kernel_sin_cos0(x)),
+                bits(kernel_sin_cos(x, 0.0)),
+                "{x:e}"
+            );
+        }
     }
 
     #[test]

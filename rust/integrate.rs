@@ -22,10 +22,14 @@ where
     x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
 }
 
-/// `|R(z)|` of RK4, `R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24`.
-fn rk4_amplification(z: Complex<f64>) -> f64 {
-    (((z / 24.0 + 1.0 / 6.0) * z + 0.5) * z * z + z + 1.0).norm()
+/// `|R(z)|²` of RK4, `R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24` (squared: no `hypot`, which
+/// was most of the cost of setting up each run of a batch).
+fn rk4_amplification2(z: Complex<f64>) -> f64 {
+    (((z / 24.0 + 1.0 / 6.0) * z + 0.5) * z * z + z + 1.0).norm_sqr()
 }
+
+/// `|R|² > GROWTH2` is `|R| > 1 + 1e-12`: growth beyond rounding.
+const GROWTH2: f64 = (1.0 + 1e-12) * (1.0 + 1e-12);
 
 /// The largest `h` with `|R(h λ)| <= 1` for every eigenvalue `λ` with `Re λ <= 0` (decaying
 /// or oscillating modes; growing ones are physics, not a step-size limit). Infinite when
@@ -44,7 +48,7 @@ pub fn rk4_step_limit(eigenvalues: &[Complex<f64>]) -> f64 {
         let mut r = 0.0;
         while r < 3.2 {
             r += 0.01;
-            if rk4_amplification(dir * r) > 1.0 + 1e-12 {
+            if rk4_amplification2(dir * r) > GROWTH2 {
                 hi = r;
                 break;
             }
@@ -55,7 +59,7 @@ pub fn rk4_step_limit(eigenvalues: &[Complex<f64>]) -> f64 {
         }
         for _ in 0..60 {
             let mid = 0.5 * (lo + hi);
-            if rk4_amplification(dir * mid) > 1.0 + 1e-12 {
+            if rk4_amplification2(dir * mid) > GROWTH2 {
                 hi = mid;
             } else {
                 lo = mid;

@@ -211,9 +211,11 @@ fn friction_forces<T: Real>(p: &Lumped<T>, w1: T, w2: T) -> (T, T) {
 #[inline(always)]
 fn bias<T: Real>(p: &Lumped<T>, w1: T, w2: T, s1: T, s2: T, s12: T) -> (T, T) {
     let (f1, f2) = friction_forces(p, w1, w2);
+    // The rate and gravity terms do not wait for `s12` (the last of the sines to arrive in
+    // the simulator's RK4 stages): the chain after it is one product and one sum.
     (
-        -p.p3 * s12 * w2 * w2 + p.p4 * s1 + f1,
-        p.p3 * s12 * w1 * w1 + p.p5 * s2 + f2,
+        s12 * (-p.p3 * w2 * w2) + (p.p4 * s1 + f1),
+        s12 * (p.p3 * w1 * w1) + (p.p5 * s2 + f2),
     )
 }
 
