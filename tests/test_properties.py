@@ -1637,6 +1637,16 @@ def test_fault_riccati_loses_accuracy_with_tiny_weights():
     assert abs(S_tiny[0, 0] - S_ref) <= 1e-9 * S_ref, (S_tiny, S_ref)
 
 
+def test_fault_simulate_batch_x0_none_is_a_type_error():
+    """dip.simulate_batch(model, x0=None, ...) raised TypeError("missing batch argument 'x0'"):
+    rust/python/sweep.rs `parse_spec` read an explicit None as a missing key. x0 has no
+    default, and None is an array argument of the wrong shape (numpy: 0-d), so the answer is
+    the ShapeError naming x0 that any other 0-d x0 gets."""
+    with pytest.raises(dip.ShapeError) as info:
+        dip.simulate_batch(PAPER, None, 0.01, 1e-3, progress=False)
+    assert mentions(str(info.value), "x0"), str(info.value)
+
+
 # --------------------------------------------------------------------------------------------
 # The report
 # --------------------------------------------------------------------------------------------
@@ -1673,7 +1683,6 @@ OPEN_FAULTS = {
     "test_linearize": "Jacobians overflow at extreme finite states: 'invalid A[1, 0] = inf'",
     "test_lqr_dlqr": "with several bad arguments the error names another one; tiny weights",
     "test_motor": "step_response of extreme constants can leave non-finite samples",
-    "test_simulate_batch": "simulate_batch(x0=None) raises TypeError, not ShapeError",
     "test_tune_pid": "an overflowing closed loop A - B K is reported as an inner matrix",
     "test_fault_linearize_accepts_non_equilibrium_when_the_tolerance_overflows": "fault 9",
     "test_fault_poles_fail_on_a_badly_scaled_linearization": "fault 11: nalgebra QR",

@@ -247,7 +247,11 @@ fn parse_spec(d: &Bound<'_, PyDict>, derived_ok: bool) -> PyResult<BatchSpec> {
         .ok_or_else(|| PyTypeError::new_err("missing batch argument 't_end'"))?;
     let dt =
         get_f64(d, "dt")?.ok_or_else(|| PyTypeError::new_err("missing batch argument 'dt'"))?;
-    let x0 = get(d, "x0")?.ok_or_else(|| PyTypeError::new_err("missing batch argument 'x0'"))?;
+    // x0 has no default: an explicit None is a value of the wrong shape (as numpy sees it,
+    // a 0-d array), not a missing argument, so it gets the ShapeError naming x0.
+    let x0 = d
+        .get_item("x0")?
+        .ok_or_else(|| PyTypeError::new_err("missing batch argument 'x0'"))?;
 
     let mut base = SimConfig::new(t_end, dt);
     base.input = match get(d, "input")? {
