@@ -10,8 +10,8 @@
 
 use nalgebra::DMatrix;
 
-use crate::error::{check_positive, Error, Result};
-use crate::lqr::{check_entries, check_input, check_square};
+use crate::error::{check_finite_matrix, check_positive, Error, Result};
+use crate::lqr::{check_all_entries, check_input, check_square};
 
 /// Zero-order-hold discretization of `x' = A x + B u` with sample time `dt` (seconds).
 ///
@@ -35,11 +35,14 @@ pub fn c2d_zoh(
     b: &DMatrix<f64>,
     dt: f64,
 ) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
-    check_positive("dt", dt)?;
+    // In signature order, and non-finite before too large (see `check_all_entries`), so
+    // that with several bad arguments the first that is wrong by any standard is named.
     let n = check_square("A", a)?;
     let m = check_input(b, n)?;
-    check_entries("A", a)?;
-    check_entries("B", b)?;
+    check_finite_matrix("A", a)?;
+    check_finite_matrix("B", b)?;
+    check_positive("dt", dt)?;
+    check_all_entries(&[("A", a), ("B", b)])?;
 
     let mut aug = DMatrix::zeros(n + m, n + m);
     aug.view_mut((0, 0), (n, n)).copy_from(&(a * dt));

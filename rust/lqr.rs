@@ -186,8 +186,7 @@ pub fn dare_residual(
 pub fn check_stabilizable(a: &DMatrix<f64>, b: &DMatrix<f64>, discrete: bool) -> Result<()> {
     let n = check_square("A", a)?;
     let m = check_input(b, n)?;
-    check_entries("A", a)?;
-    check_entries("B", b)?;
+    check_all_entries(&[("A", a), ("B", b)])?;
     let eigs = eigenvalues(a).ok_or_else(|| {
         Error::invalid(
             "A",
@@ -300,9 +299,7 @@ impl<'a> Problem<'a> {
         let m = check_input(b, n)?;
         check_shape("Q", q, n, n)?;
         check_shape("R", r, m, m)?;
-        for (name, x) in [("A", a), ("B", b), ("Q", q), ("R", r)] {
-            check_entries(name, x)?;
-        }
+        check_all_entries(&[("A", a), ("B", b), ("Q", q), ("R", r)])?;
         let q = symmetric_part("Q", q, "a symmetric matrix")?;
         let q_min = SymmetricEigen::try_new(q.clone(), f64::EPSILON, 1000)
             .map_or(f64::NAN, |e| e.eigenvalues.min());
@@ -732,6 +729,23 @@ fn check_shape(name: &str, m: &DMatrix<f64>, rows: usize, cols: usize) -> Result
 
 pub(crate) fn check_entries(name: &str, m: &DMatrix<f64>) -> Result<()> {
     crate::error::check_finite_matrix(name, m)?;
+    check_norm(name, m)
+}
+
+/// Checks every argument's entries for finiteness before any argument's size: a NaN or inf
+/// is wrong whatever the problem, while "too large" is only this library's limit, so with
+/// several bad arguments the error names the one that is wrong by any standard.
+pub(crate) fn check_all_entries(args: &[(&str, &DMatrix<f64>)]) -> Result<()> {
+    for (name, m) in args {
+        crate::error::check_finite_matrix(name, m)?;
+    }
+    for (name, m) in args {
+        check_norm(name, m)?;
+    }
+    Ok(())
+}
+
+fn check_norm(name: &str, m: &DMatrix<f64>) -> Result<()> {
     // Finite entries whose squares overflow make every factorisation return NaN.
     if !m.norm().is_finite() {
         return Err(Error::invalid(

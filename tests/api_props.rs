@@ -677,12 +677,7 @@ fn dlqr_ok_or_error() {
     lqr_property(true);
 }
 
-/// `c2d_zoh` hangs (nalgebra's `exp`) when `|A dt|` is this large: fault 3, see
-/// `fault_c2d_hangs_on_huge_a_dt`; such inputs are skipped here until that is fixed.
-const C2D_HANG_NORM: f64 = 1e30;
-
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
 fn c2d_ok_or_error() {
     let strategy = (1usize..=4, 1usize..=3).prop_flat_map(|(n, m)| {
         (
@@ -696,16 +691,6 @@ fn c2d_ok_or_error() {
     });
     check("discretize::c2d_zoh", strategy, |tally, (a, b, dt)| {
         let input = format!("A = {a:?}, B = {b:?}, dt = {dt:e}");
-        let big = a.amax().max(b.amax()) * dt.abs();
-        // `big` is inf (not NaN) here when it overflows: inputs and dt are finite and > 0.
-        if finite(a.as_slice())
-            && finite(b.as_slice())
-            && dt.is_finite()
-            && dt > 0.0
-            && big >= C2D_HANG_NORM
-        {
-            return Ok(()); // would hang: the regression test below keeps it visible
-        }
         let mut bad = vec![];
         if !(dt.is_finite() && dt > 0.0) {
             bad.push("dt");

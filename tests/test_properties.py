@@ -1017,11 +1017,6 @@ def test_lqr_dlqr(prob):
     run(c, lambda: dip.dlqr(*prob), _lqr_check(arrays, True) if arrays else None)
 
 
-#: dip.c2d hangs when |A dt| is this large (fault 3, test_fault_c2d_hangs_on_huge_a_dt):
-#: such inputs are counted but not run here until that is fixed
-C2D_HANG_NORM = 1e30
-
-
 @MAIN_SETTINGS
 @given(
     n=st.integers(1, 4),
@@ -1041,13 +1036,6 @@ def test_c2d(n, m, data, dt):
     if a is None:
         c.also.add("B")
     b = as_float_array(B)
-    if r is not None and not c.invalid():
-        with np.errstate(all="ignore"):
-            big = max(np.abs(a).max() * abs(r), np.abs(b).max() * abs(r))
-        if not big < C2D_HANG_NORM:
-            COUNTS[c.entry] += 1
-            OUTCOMES[c.entry]["skipped (hang)"] += 1
-            return
 
     def check(res):
         Ad, Bd = res
@@ -1647,6 +1635,33 @@ def test_fault_simulate_batch_x0_none_is_a_type_error():
     assert mentions(str(info.value), "x0"), str(info.value)
 
 
+def test_fault_simulate_batch_x0_none_is_a_type_error():
+    """dip.simulate_batch(model, x0=None, ...) raised TypeError("missing batch argument 'x0'"):
+    rust/python/sweep.rs `parse_spec` read an explicit None as a missing key. x0 has no
+    default, and None is an array argument of the wrong shape (numpy: 0-d), so the answer is
+    the ShapeError naming x0 that any other 0-d x0 gets."""
+    with pytest.raises(dip.ShapeError) as info:
+        dip.simulate_batch(PAPER, None, 0.01, 1e-3, progress=False)
+    assert mentions(str(info.value), "x0"), str(info.value)
+
+
+def test_fault_first_named_argument_is_one_that_is_wrong():
+    """With a finite A whose norm overflows (only this library's limit) and a NaN or inf in
+    a later argument (wrong by any standard), dip.lqr / dlqr / c2d named A: rust/lqr.rs
+    checked each argument's entries and size together, one argument after the other. Now
+    every argument's finiteness comes first, in signature order, then the sizes."""
+    a, b, q = [[1.21861855]], [[1.21861855, 1e308, -3.78153699]], [[1.21861855]]
+    r = np.eye(3)
+    r[1, 1] = np.nan
+    for fn in (dip.lqr, dip.dlqr):
+        with pytest.raises(dip.InvalidParameterError) as info:
+            fn(a, b, q, r)
+        assert mentions(str(info.value), "R"), str(info.value)
+    with pytest.raises(dip.InvalidParameterError) as info:
+        dip.c2d([[-1e308, 1.0], [0.0, 1.0]], [[1.0], [-np.inf]], 1.0)
+    assert mentions(str(info.value), "B"), str(info.value)
+
+
 # --------------------------------------------------------------------------------------------
 # The report
 # --------------------------------------------------------------------------------------------
@@ -1661,7 +1676,7 @@ def test_zz_report():
             f"  {entry:<28s} {COUNTS[entry]:>7d}   ok {o['ok']:>6d}  refused {o['refused']:>6d}"
             f"  rejected {o['rejected']:>6d}  type {o['type']:>5d}"
             f"  accepted-invalid {o['accepted-invalid']:>5d}"
-            f"  skipped {o['skipped (hang)']:>4d}  in-library {CALL_TIME[entry]:6.2f} s"
+            f"  in-library {CALL_TIME[entry]:6.2f} s"
         )
     lines.append("seconds per test: " + ", ".join(f"{k} {v:.1f}" for k, v in TIMES.items()))
     if COLLECT:
@@ -1679,7 +1694,6 @@ def test_zz_report():
 # here and must keep failing until its fault is fixed: strict, so that a fix that makes it
 # pass also removes it from this list.
 OPEN_FAULTS = {
-    "test_c2d": "extreme-but-finite matrices: the first error named is not always the bad argument",
     "test_linearize": "Jacobians overflow at extreme finite states: 'invalid A[1, 0] = inf'",
     "test_lqr_dlqr": "with several bad arguments the error names another one; tiny weights",
     "test_motor": "step_response of extreme constants can leave non-finite samples",
