@@ -156,12 +156,16 @@ impl LinearModel {
             return Err(Error::shape("K", format!("({m}, {n})"), shape_of(k)));
         }
         check_finite_matrix("K", k)?;
-        LinearModel::new(
-            &self.a - &self.b * k,
-            self.b.clone(),
-            &self.c - &self.d * k,
-            self.d.clone(),
-        )
+        let (a, c) = (&self.a - &self.b * k, &self.c - &self.d * k);
+        // A finite K can still overflow B K; the caller passed K, not the inner A - B K.
+        if !(a.iter().all(|v| v.is_finite()) && c.iter().all(|v| v.is_finite())) {
+            return Err(Error::invalid(
+                "K",
+                format!("a gain with entries up to {:e}", k.amax()),
+                "a gain small enough that A - B K and C - D K are finite",
+            ));
+        }
+        LinearModel::new(a, self.b.clone(), c, self.d.clone())
     }
 
     /// The transfer-function matrix `C (sI - A)^-1 B + D` over the characteristic polynomial

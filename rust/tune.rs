@@ -404,7 +404,15 @@ pub fn tune_pid(
     }
     opts.validate()?;
     let cl = lin.closed_loop(k)?;
-    if let Some(bad) = cl.poles()?.iter().find(|z| z.re >= 0.0) {
+    // The caller passed K, not A - B K: a failed eigenvalue computation is blamed on it.
+    let poles = eigenvalues(&cl.a).ok_or_else(|| {
+        Error::invalid(
+            "K",
+            format!("a gain with entries up to {:e}", k.amax()),
+            "a gain for which the eigenvalues of A - B K can be computed",
+        )
+    })?;
+    if let Some(bad) = poles.iter().find(|z| z.re >= 0.0) {
         return Err(Error::invalid(
             "K",
             format!("a gain with A - B K having the eigenvalue {bad}"),

@@ -1635,16 +1635,6 @@ def test_fault_simulate_batch_x0_none_is_a_type_error():
     assert mentions(str(info.value), "x0"), str(info.value)
 
 
-def test_fault_simulate_batch_x0_none_is_a_type_error():
-    """dip.simulate_batch(model, x0=None, ...) raised TypeError("missing batch argument 'x0'"):
-    rust/python/sweep.rs `parse_spec` read an explicit None as a missing key. x0 has no
-    default, and None is an array argument of the wrong shape (numpy: 0-d), so the answer is
-    the ShapeError naming x0 that any other 0-d x0 gets."""
-    with pytest.raises(dip.ShapeError) as info:
-        dip.simulate_batch(PAPER, None, 0.01, 1e-3, progress=False)
-    assert mentions(str(info.value), "x0"), str(info.value)
-
-
 def test_fault_first_named_argument_is_one_that_is_wrong():
     """With a finite A whose norm overflows (only this library's limit) and a NaN or inf in
     a later argument (wrong by any standard), dip.lqr / dlqr / c2d named A: rust/lqr.rs
@@ -1660,6 +1650,17 @@ def test_fault_first_named_argument_is_one_that_is_wrong():
     with pytest.raises(dip.InvalidParameterError) as info:
         dip.c2d([[-1e308, 1.0], [0.0, 1.0]], [[1.0], [-np.inf]], 1.0)
     assert mentions(str(info.value), "B"), str(info.value)
+
+
+def test_fault_tune_pid_overflowing_closed_loop_names_K():
+    """dip.tune_pid with a finite K whose B K overflows failed with "invalid A[1, 0] = inf"
+    (LinearModel.closed_loop passed A - B K to LinearModel.new, which names its own A). The
+    caller passed K: rust/linear.rs `closed_loop` now names it."""
+    K = np.array([[-1e308, 1.42e139, -1.1e200, -1e308], [1e300, 1e300, 9.3e28, 0.0]])
+    with pytest.raises(dip.InvalidParameterError) as info:
+        dip.tune_pid(_LIN, K, 9.235)
+    msg = str(info.value)
+    assert mentions(msg, "K") and "A[" not in msg, msg
 
 
 # --------------------------------------------------------------------------------------------
@@ -1697,7 +1698,6 @@ OPEN_FAULTS = {
     "test_linearize": "Jacobians overflow at extreme finite states: 'invalid A[1, 0] = inf'",
     "test_lqr_dlqr": "with several bad arguments the error names another one; tiny weights",
     "test_motor": "step_response of extreme constants can leave non-finite samples",
-    "test_tune_pid": "an overflowing closed loop A - B K is reported as an inner matrix",
     "test_fault_linearize_accepts_non_equilibrium_when_the_tolerance_overflows": "fault 9",
     "test_fault_poles_fail_on_a_badly_scaled_linearization": "fault 11: nalgebra QR",
     "test_fault_riccati_loses_accuracy_with_tiny_weights": "fault 12: underflowing weights",
