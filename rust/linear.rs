@@ -36,13 +36,102 @@ pub fn rank(m: &DMatrix<f64>) -> usize {
     sv.iter().filter(|&&s| s > tol).count()
 }
 
+/// Balancing as LAPACK's `dgebal` (job 'S', scaling only): `D^-1 M D` with `D` diagonal,
+/// powers of two, so that each row and column have comparable 2-norms. The similarity is
+/// exact in floating point (powers of two only shift exponents) and the eigenvalues are the
+/// same; the QR iteration's backward error, `eps ||M||`, is then measured against a norm
+/// that is no longer dominated by a few entries decades above the rest. Returns the
+/// balanced matrix and the diagonal of `D`.
+pub(crate) fn balance(m: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
+    const RADIX: f64 = 2.0;
+    const FACTOR: f64 = 0.95;
+    // dgebal's guards: never scale an entry past the range where it under- or overflows.
+    let sfmin1 = f64::MIN_POSITIVE / (f64::EPSILON / 2.0);
+    let sfmax1 = 1.0 / sfmin1;
+    let sfmin2 = sfmin1 * RADIX;
+    let sfmax2 = 1.0 / sfmin2;
+    let n = m.nrows();
+    let mut a = m.clone();
+    let mut d = vec![1.0; n];
+    // dgebal loops until no row changes; the guards make it terminate, the cap keeps a
+    // pathological matrix from costing more than a few hundred sweeps of O(n^2).
+    for _ in 0..(100 + 10 * n) {
+        let mut changed = false;
+        for i in 0..n {
+            let mut c = a.column(i).norm();
+            let mut r = a.row(i).norm();
+            let mut ca = a.column(i).amax();
+            let mut ra = a.row(i).amax();
+            if c == 0.0 || r == 0.0 || !(c.is_finite() && r.is_finite()) {
+                continue;
+            }
+            let s = c + r;
+            let mut f: f64 = 1.0;
+            let mut g = r / RADIX;
+            while c < g && f.max(c).max(ca) < sfmax2 && r.min(g).min(ra) > sfmin2 {
+                f *= RADIX;
+                c *= RADIX;
+                ca *= RADIX;
+                r /= RADIX;
+                g /= RADIX;
+                ra /= RADIX;
+            }
+            g = c / RADIX;
+            while g >= r && r.max(ra) < sfmax2 && f.min(c).min(g).min(ca) > sfmin2 {
+                f /= RADIX;
+                c /= RADIX;
+                g /= RADIX;
+                ca /= RADIX;
+                r *= RADIX;
+                ra *= RADIX;
+            }
+            if c + r >= FACTOR * s
+                || (f < 1.0 && d[i] < 1.0 && f * d[i] <= sfmin1)
+                || (f > 1.0 && d[i] > 1.0 && d[i] >= sfmax1 / f)
+            {
+                continue;
+            }
+            d[i] *= f;
+            changed = true;
+            a.row_mut(i).scale_mut(1.0 / f);
+            a.column_mut(i).scale_mut(f);
+        }
+        if !changed {
+            break;
+        }
+    }
+    (a, d)
+}
+
 /// Eigenvalues of a square matrix sorted by (real, imaginary) part, so results compare run
 /// to run; `None` if the QR iteration fails or gives non-finite values.
+///
+/// The matrix is balanced first ([`balance`]), as LAPACK's `dgeev` and so numpy's `eigvals`
+/// do: a linearization with coefficients many decades apart otherwise stalls nalgebra's
+/// QR iteration (its deflation test compares subdiagonal entries with `eps` times a norm
+/// that the largest entries dominate).
 pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     let n = m.nrows();
     if n == 0 {
         return Some(Vec::new());
     }
+    if !m.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let (mut m, _) = balance(m);
+    // Like dgeev: bring the entries to unit size by a power of two before the iteration,
+    // whose norms and shifts square them (a motor's 1e258 s^-1 pole overflowed there), and
+    // scale the eigenvalues back after; they overflow only if the true ones do.
+    let amax = m.amax();
+    let unit = if amax == 0.0 || (1e-150..=1e150).contains(&amax) {
+        1.0
+    } else {
+        2f64.powi(amax.log2().round() as i32)
+    };
+    if unit != 1.0 {
+        m /= unit;
+    }
+    let m = &m;
     // A bounded iteration count: nalgebra's own `complex_eigenvalues()` on a matrix has none.
     // Its deflation test at eps = machine epsilon can stall on matrices whose eigenvalues
     // come in +- pairs (an undamped pendulum's); a few ulps more converge.
@@ -60,7 +149,11 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
         let q = scramble.qr().q();
         Schur::try_new(q.transpose() * m * &q, f64::EPSILON, 1000 + 100 * n)
     })?;
-    let mut e: Vec<_> = schur.complex_eigenvalues().iter().copied().collect();
+    let mut e: Vec<_> = schur
+        .complex_eigenvalues()
+        .iter()
+        .map(|z| z * unit)
+        .collect();
     if e.iter().any(|z| !z.re.is_finite() || !z.im.is_finite()) {
         return None;
     }

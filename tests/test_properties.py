@@ -1699,7 +1699,6 @@ OPEN_FAULTS = {
     "test_lqr_dlqr": "with several bad arguments the error names another one; tiny weights",
     "test_motor": "step_response of extreme constants can leave non-finite samples",
     "test_fault_linearize_accepts_non_equilibrium_when_the_tolerance_overflows": "fault 9",
-    "test_fault_poles_fail_on_a_badly_scaled_linearization": "fault 11: nalgebra QR",
     "test_fault_riccati_loses_accuracy_with_tiny_weights": "fault 12: underflowing weights",
 }
 for _name, _why in OPEN_FAULTS.items():
