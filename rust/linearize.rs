@@ -11,21 +11,30 @@ use crate::model::{InputKind, Model, State, Vec2};
 use nalgebra::{DMatrix, Matrix2, Matrix4, Matrix4x2};
 
 /// `(A, B)` = `(df/dx, df/du)` at state `x` and input `u` of kind `kind`.
+///
+/// # Errors
+/// [`Error::InvalidParameter`] naming `x` (or `u`, when the input alone is too large) if a
+/// finite state or input is so extreme that an entry overflows (rates ~1e154 square past
+/// f64); [`Error::MassMatrixNotPositiveDefinite`] if the mass matrix at `x` cannot be
+/// inverted.
 pub fn jacobians(
     model: &Model,
     x: &State,
     u: Vec2,
     kind: InputKind,
-) -> (Matrix4<f64>, Matrix4x2<f64>) {
+) -> Result<(Matrix4<f64>, Matrix4x2<f64>)> {
+    check_finite("x", x.as_slice())?;
+    check_finite("u", u.as_slice())?;
     let Model {
         p3, p4, p5, b1, b2, ..
     } = *model;
     let (q1, w1, q2, w2) = (x[0], x[1], x[2], x[3]);
     let (s12, c12) = (q1 - q2).sin_cos();
-    let minv = model
-        .mass_matrix(q1, q2)
-        .try_inverse()
-        .expect("the mass matrix is positive definite by construction");
+    let minv = model.mass_matrix(q1, q2).try_inverse().ok_or_else(|| {
+        Error::MassMatrixNotPositiveDefinite {
+            reason: format!("it cannot be inverted at a1 = {q1}, a2 = {q2}"),
+        }
+    })?;
     let acc = model.accel_with(x, u, kind);
 
     // dM/dq1 = -dM/dq2 = [[0, -p3 s12], [-p3 s12, 0]].
@@ -55,8 +64,27 @@ pub fn jacobians(
         0.0,        0.0,
         d_u[(1, 0)], d_u[(1, 1)],
     );
+    if !(finite_all(a.as_slice()) && finite_all(b.as_slice())) {
+        // The input enters only through the accelerations (and B not at all): if the state
+        // alone gives finite terms, the input is what overflowed.
+        let state_only = model.accel_with(x, Vec2::zeros(), kind);
+        let (name, value) = if finite_all(state_only.as_slice()) && !finite_all(acc.as_slice()) {
+            ("u", format!("{:?}", u.as_slice()))
+        } else {
+            ("x", format!("{:?}", x.as_slice()))
+        };
+        return Err(Error::invalid(
+            name,
+            value,
+            "a state and input at which the Jacobians do not overflow",
+        ));
+    }
     // Friction-free terms come out as -0.0 (from -b * w with b = 0); print them as 0.
-    (a.map(|v| v + 0.0), b.map(|v| v + 0.0))
+    Ok((a.map(|v| v + 0.0), b.map(|v| v + 0.0)))
+}
+
+fn finite_all(v: &[f64]) -> bool {
+    v.iter().all(|v| v.is_finite())
 }
 
 /// The output matrix of the paper: both angles are measured.
@@ -83,25 +111,43 @@ pub fn linearize(
         check_finite("u_eq", u.as_slice())?;
     }
     let u = u_eq.unwrap_or_else(|| model.gravity_input(x_eq[0], x_eq[2], kind));
-    let acc = model.accel_with(x_eq, u, kind);
-    // Scale: the accelerations that gravity and the input alone would cause.
-    let minv_norm = model
-        .mass_matrix(x_eq[0], x_eq[2])
-        .try_inverse()
-        .map_or(0.0, |m| m.abs().max());
-    let scale = minv_norm * (model.p4 + model.p5 + kind.to_generalized(u).abs().max());
+    // The argument to blame when the point is too extreme to judge: the input if the caller
+    // gave it (gravity_input at a finite x_eq is bounded by p4 + p5), else the state.
+    let blame = |why: &str| match u_eq {
+        Some(u) => Error::invalid("u_eq", format!("{:?}", u.as_slice()), why),
+        None => Error::invalid("x_eq", format!("{:?}", x_eq.as_slice()), why),
+    };
     let rate = x_eq[1].abs().max(x_eq[3].abs());
-    let residual = rate.max(acc.abs().max());
     if rate > 0.0 {
         return Err(Error::NotEquilibrium {
-            residual,
+            residual: rate,
             detail: format!(
                 "the rates a1' = {}, a2' = {} must be zero",
                 x_eq[1], x_eq[3]
             ),
         });
     }
-    if acc.abs().max() > EQUILIBRIUM_TOL * scale.max(f64::MIN_POSITIVE) {
+    let force = kind.to_generalized(u).abs().max();
+    if !force.is_finite() {
+        // Joint torques near f64::MAX whose difference t1 - t2 overflows.
+        return Err(blame("an input whose generalized torques [t1 - t2, t2] are finite"));
+    }
+    let acc = model.accel_with(x_eq, u, kind);
+    // Scale: the accelerations that gravity and the input alone would cause. The tolerance
+    // is formed as TOL * |M^-1| * force, smallest factor first, so that it overflows only
+    // where the accelerations it bounds are beyond f64 too; then the point cannot be judged.
+    let minv_norm = model
+        .mass_matrix(x_eq[0], x_eq[2])
+        .try_inverse()
+        .map_or(0.0, |m| m.abs().max());
+    let tol = EQUILIBRIUM_TOL * minv_norm * (model.p4 + model.p5 + force);
+    if !tol.is_finite() || !acc.iter().all(|a| a.is_finite()) {
+        return Err(blame(
+            "an input small enough that the accelerations it causes are finite",
+        ));
+    }
+    let residual = acc.abs().max();
+    if residual > tol.max(f64::MIN_POSITIVE) {
         return Err(Error::NotEquilibrium {
             residual,
             detail: format!(
@@ -110,7 +156,12 @@ pub fn linearize(
             ),
         });
     }
-    let (a, b) = jacobians(model, x_eq, u, kind);
+    // At an equilibrium the accelerations are ~0, so an overflow here comes from the model's
+    // scale at x_eq (|M^-1| p4 beyond f64), not from a rate or the input.
+    let (a, b) = jacobians(model, x_eq, u, kind).map_err(|e| match e {
+        Error::InvalidParameter { .. } => blame("a point at which the Jacobians are finite"),
+        other => other,
+    })?;
     let a = DMatrix::from_iterator(4, 4, a.iter().copied());
     let b = DMatrix::from_iterator(4, 2, b.iter().copied());
     LinearModel::new(a, b, angle_output(), DMatrix::zeros(2, 2))
@@ -160,7 +211,7 @@ mod tests {
         for x in states {
             for kind in [InputKind::Generalized, InputKind::Joint] {
                 let u = Vec2::new(0.3, -0.7);
-                let (a, b) = jacobians(&model, &x, u, kind);
+                let (a, b) = jacobians(&model, &x, u, kind).unwrap();
                 let (an, bn) = central_difference(&model, &x, u, kind);
                 assert!(
                     (a - an).abs().max() < 1e-7,

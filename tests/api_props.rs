@@ -504,7 +504,6 @@ fn dynamics_are_finite() {
 }
 
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
 fn jacobians_do_not_panic() {
     let strategy = (models(), states(finite_f64()), vec2s(finite_f64()), kinds());
     check(
@@ -516,14 +515,17 @@ fn jacobians_do_not_panic() {
                 x.as_slice(),
                 u.as_slice()
             );
-            tally.lock().unwrap().ok += 1;
-            let (a, b) = jacobians(&model, &x, u, kind);
-            if !(finite(a.as_slice()) && finite(b.as_slice())) {
-                violation(
+            let r = jacobians(&model, &x, u, kind);
+            count(tally, &r);
+            match &r {
+                Ok((a, b)) if !(finite(a.as_slice()) && finite(b.as_slice())) => violation(
                     tally,
                     "jacobians: non-finite for a finite state and input",
                     &input,
-                )?;
+                )?,
+                // Every argument is valid here: a refusal must name x or u (an overflow).
+                Err(e) => check_err(tally, e, &[], &["x", "u"], &input)?,
+                _ => {}
             }
             Ok(())
         },
@@ -531,7 +533,6 @@ fn jacobians_do_not_panic() {
 }
 
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
 fn linearize_ok_or_named_error() {
     let x_eq = prop_oneof![
         states(any_f64()),
@@ -970,7 +971,10 @@ fn fault_with_motors_singular_mass_matrix() {
     };
     let x = State::new(0.1, 0.0, 0.0, 0.0);
     let r = catch_unwind(|| jacobians(&folded, &x, Vec2::zeros(), InputKind::Generalized));
-    assert!(r.is_ok(), "jacobians panicked");
+    assert!(
+        matches!(r, Ok(Ok(_) | Err(Error::MassMatrixNotPositiveDefinite { .. }))),
+        "jacobians panicked or failed: {r:?}"
+    );
     let acc = folded.accel(&x, Vec2::zeros());
     assert!(finite(acc.as_slice()), "accel = {acc:?}");
 }
@@ -1039,7 +1043,6 @@ fn fault_errors_name_derived_parameters() {
 /// "invalid A[1, 0] = inf", naming a matrix the caller never passed. Should be
 /// `NotEquilibrium` (or `InvalidParameter` naming `u_eq`).
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
 fn fault_linearize_tolerance_overflow() {
     let rods = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
     let r = linearize(

@@ -1663,6 +1663,23 @@ def test_fault_tune_pid_overflowing_closed_loop_names_K():
     assert mentions(msg, "K") and "A[" not in msg, msg
 
 
+def test_fault_linearize_overflow_names_u_eq_not_an_inner_matrix():
+    """Model.linearize(x_eq=[-0.754, 0, -2.787, 0], u_eq=[-1e308, -0.53], input="joint") on
+    short rods failed with "invalid A[1, 0] = -inf": the Jacobians overflowed and
+    LinearModel.new named the matrix it was given, which the caller never passed. The point
+    is too extreme to judge; the error now names u_eq (rust/linearize.rs)."""
+    model = dip.Model.uniform_rods(
+        m1=0.9205843860149922, m2=0.2554791369716047, l1=0.01331742916158958,
+        l2=1.7631062912049793, b1=0.05, b2=0.05,
+    )  # fmt: skip
+    with pytest.raises(dip.DipError) as info:
+        model.linearize([-0.7539660061502245, 0.0, -2.786639597614374, 0.0],
+                        [-1e308, -0.532039199], input="joint")  # fmt: skip
+    e = info.value
+    assert isinstance(e, dip.NotEquilibriumError) or mentions(str(e), "u_eq"), str(e)
+    assert "A[" not in str(e), str(e)
+
+
 # --------------------------------------------------------------------------------------------
 # The report
 # --------------------------------------------------------------------------------------------
@@ -1695,10 +1712,8 @@ def test_zz_report():
 # here and must keep failing until its fault is fixed: strict, so that a fix that makes it
 # pass also removes it from this list.
 OPEN_FAULTS = {
-    "test_linearize": "Jacobians overflow at extreme finite states: 'invalid A[1, 0] = inf'",
     "test_lqr_dlqr": "with several bad arguments the error names another one; tiny weights",
     "test_motor": "step_response of extreme constants can leave non-finite samples",
-    "test_fault_linearize_accepts_non_equilibrium_when_the_tolerance_overflows": "fault 9",
     "test_fault_riccati_loses_accuracy_with_tiny_weights": "fault 12: underflowing weights",
 }
 for _name, _why in OPEN_FAULTS.items():

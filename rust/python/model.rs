@@ -296,9 +296,7 @@ impl PyModel {
         input: &str,
     ) -> PyResult<MatrixPair<'py>> {
         let (x, u, kind) = state_input(x, u, input)?;
-        let (a, b) = linearize::jacobians(&self.inner, &x, u, kind);
-        finite(a.as_slice(), &x)?;
-        finite(b.as_slice(), &x)?;
+        let (a, b) = linearize::jacobians(&self.inner, &x, u, kind).py()?;
         Ok((
             mat_to_py(py, &DMatrix::from_iterator(4, 4, a.iter().copied()))?,
             mat_to_py(py, &DMatrix::from_iterator(4, 2, b.iter().copied()))?,
