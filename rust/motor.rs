@@ -53,22 +53,50 @@ impl Motor {
         for (name, v) in [("kb", kb), ("J", j), ("B", b)] {
             check_nonneg(name, v)?;
         }
-        // The products the model uses must stay finite too.
-        for (what, v) in [
-            ("n km v_max / R", n * km * v_max / r),
-            ("J n^2", j * n * n),
-            ("B n^2", b * n * n),
-            ("kb n", kb * n),
-            ("R / L", r / l),
-            ("J L", j * l),
-            ("J R + B L", j * r + b * l),
-            ("B R + km kb", b * r + km * kb),
-        ] {
+        // The products the model and the derived quantities use must stay finite too.
+        // Each is blamed on its most extreme factor (farthest from 1 in decades): that is
+        // the constant to fix, and always one the caller passed.
+        let (ln, rn, kmn, kbn, jn, bn, nn, vn) = (
+            ("L", l),
+            ("R", r),
+            ("km", km),
+            ("kb", kb),
+            ("J", j),
+            ("B", b),
+            ("n", n),
+            ("v_max", v_max),
+        );
+        // km / J and B / J are not checked: a rotor that light is a valid motor whose
+        // free-rotor step response needs an impractically small step (`step_response` says
+        // so); in the joint model J enters only as J n^2.
+        let products: [(&str, f64, &[(&str, f64)]); 13] = [
+            ("kb / L", kb / l, &[kbn, ln]),
+            ("n km v_max / R", n * km * v_max / r, &[nn, kmn, vn, rn]),
+            ("the stall current v_max / R", v_max / r, &[vn, rn]),
+            ("J n^2", j * n * n, &[jn, nn]),
+            ("B n^2", b * n * n, &[bn, nn]),
+            ("kb n", kb * n, &[kbn, nn]),
+            ("R / L", r / l, &[rn, ln]),
+            ("L / R", l / r, &[ln, rn]),
+            ("J L", j * l, &[jn, ln]),
+            ("J R + B L", j * r + b * l, &[jn, rn, bn, ln]),
+            ("B R + km kb", b * r + km * kb, &[bn, rn, kmn, kbn]),
+            // The back-EMF current's torque, n km (kb n w) / R at w = 1 (`voltage_for`).
+            ("n^2 km kb / R", n * km * (kb * n) / r, &[nn, kmn, kbn, rn]),
+            ("R / (n km)", r / (n * km), &[rn, nn, kmn]),
+        ];
+        for (what, v, factors) in products {
             if !v.is_finite() {
+                let (name, value) = factors
+                    .iter()
+                    .copied()
+                    .filter(|(_, x)| *x != 0.0)
+                    .max_by(|a, b| a.1.log10().abs().total_cmp(&b.1.log10().abs()))
+                    .unwrap_or(factors[0]);
                 return Err(Error::invalid(
-                    "n",
-                    n,
-                    &format!("a gear ratio and constants for which {what} is finite"),
+                    name,
+                    value,
+                    &format!("a value for which {what} is finite, with the other constants"),
                 ));
             }
         }
@@ -287,30 +315,33 @@ pub fn step_response(
         };
         nalgebra::Vector2::new(di, dw)
     };
-    let limit = crate::integrate::rk4_step_limit(
-        &crate::linear::eigenvalues(&nalgebra::DMatrix::from_row_slice(
-            2,
-            2,
-            &if locked {
-                [-m.r / m.l, 0.0, 0.0, 0.0]
-            } else {
-                [-m.r / m.l, -m.kb / m.l, m.km / m.j, -m.b / m.j]
-            },
-        ))
-        .ok_or_else(|| {
-            Error::invalid(
-                "J",
-                m.j,
-                "a rotor inertia for which the motor's poles can be computed",
-            )
-        })?,
-    );
+    // J = 0 (or locked): the rotor speed is not integrated (`dw = 0` above).
+    let jacobian = if locked || m.j == 0.0 {
+        [-m.r / m.l, 0.0, 0.0, 0.0]
+    } else {
+        [-m.r / m.l, -m.kb / m.l, m.km / m.j, -m.b / m.j]
+    };
+    // A pole beyond f64 (km / J with J ~ 1e-308) means no positive step is stable: the
+    // step is what cannot be chosen, so it is dt that is refused, with the reason.
+    let no_step = || {
+        Error::invalid(
+            "dt",
+            dt,
+            &format!(
+                "a stable RK4 step, but this motor has none: its poles (from R / L, kb / L, \
+                 km / J, B / J = {:e}, {:e}, {:e}, {:e}) overflow f64 (J = {:e}, L = {:e})",
+                -jacobian[0], -jacobian[1], jacobian[2], -jacobian[3], m.j, m.l
+            ),
+        )
+    };
+    if !jacobian.iter().all(|v| v.is_finite()) {
+        return Err(no_step());
+    }
+    let poles = crate::linear::eigenvalues(&nalgebra::DMatrix::from_row_slice(2, 2, &jacobian))
+        .ok_or_else(no_step)?;
+    let limit = crate::integrate::rk4_step_limit(&poles);
     if limit.is_nan() || limit <= 0.0 {
-        return Err(Error::invalid(
-            "J",
-            m.j,
-            "a rotor inertia giving finite motor poles",
-        ));
+        return Err(no_step());
     }
     if dt > limit {
         return Err(Error::invalid(

@@ -879,7 +879,6 @@ fn simulate_ok_or_named_error() {
 const MOTOR_NAMES: [&str; 8] = ["L", "R", "km", "kb", "J", "B", "n", "v_max"];
 
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
 fn motor_new_and_step_response() {
     let strategy = (
         proptest::collection::vec(any_f64(), 8),

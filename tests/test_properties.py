@@ -1680,6 +1680,28 @@ def test_fault_linearize_overflow_names_u_eq_not_an_inner_matrix():
     assert "A[" not in str(e), str(e)
 
 
+def test_fault_motor_derived_quantities_overflow():
+    """dip.Motor accepted constants whose L / R (the electrical time constant) or
+    n km (kb n) / R (the back-EMF torque of voltage_for) overflows, and returned inf from
+    electrical_time_constant() and voltage_for(1, 1). rust/motor.rs `Motor::new` now checks
+    them and names the most extreme constant of the product (it named n for all of them)."""
+    cases = [
+        (dict(L=1.2325626577308534e291, R=2.2250738585072014e-308, km=2.0333478658475546e-08,
+              kb=2.2250738585072014e-308, J=0.003990060439239239, B=0.4575461256430162,
+              n=0.0006798825339896616), {"L", "R"}),
+        (dict(L=2.824519215274178e-07, R=4.385211693529474e-06, km=487.0465609835901,
+              kb=1.509065686121733e40, J=668.085760823092, B=0.0002553066709184254, n=1e150,
+              v_max=1.874102186964772), {"n", "kb"}),
+    ]  # fmt: skip
+    for kw, names in cases:
+        try:
+            mo = dip.Motor(**kw)
+        except dip.InvalidParameterError as e:
+            assert any(mentions(str(e), n) for n in names), str(e)
+            continue
+        assert all_finite(mo.electrical_time_constant(), mo.voltage_for(1.0, 1.0)), kw
+
+
 # --------------------------------------------------------------------------------------------
 # The report
 # --------------------------------------------------------------------------------------------
@@ -1713,7 +1735,6 @@ def test_zz_report():
 # pass also removes it from this list.
 OPEN_FAULTS = {
     "test_lqr_dlqr": "with several bad arguments the error names another one; tiny weights",
-    "test_motor": "step_response of extreme constants can leave non-finite samples",
     "test_fault_riccati_loses_accuracy_with_tiny_weights": "fault 12: underflowing weights",
 }
 for _name, _why in OPEN_FAULTS.items():
