@@ -84,8 +84,7 @@ pub struct Lqr {
 /// ```
 pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<Lqr> {
     let p = Problem::new(a, b, q, r, Some(false))?;
-    let s = p.solve_care()?;
-    let k = p.care_gain(&s);
+    let (s, k) = p.solve(false)?;
     let e = closed_loop_eigenvalues(&p, &k)?;
     Ok(Lqr { k, s, e })
 }
@@ -98,10 +97,7 @@ pub fn lqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64
 /// As [`dare`], and [`Error::Riccati`] if the closed-loop eigenvalues cannot be computed.
 pub fn dlqr(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<Lqr> {
     let p = Problem::new(a, b, q, r, Some(true))?;
-    let s = p.solve_dare()?;
-    let k = p
-        .dare_gain(&s)
-        .ok_or_else(|| riccati("R + B'SB is singular", f64::NAN))?;
+    let (s, k) = p.solve(true)?;
     let e = closed_loop_eigenvalues(&p, &k)?;
     Ok(Lqr { k, s, e })
 }
@@ -124,7 +120,7 @@ pub fn care(
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
 ) -> Result<DMatrix<f64>> {
-    Problem::new(a, b, q, r, Some(false))?.solve_care()
+    Ok(Problem::new(a, b, q, r, Some(false))?.solve(false)?.0)
 }
 
 /// Stabilizing solution `S` of the discrete algebraic Riccati equation
@@ -139,7 +135,7 @@ pub fn dare(
     q: &DMatrix<f64>,
     r: &DMatrix<f64>,
 ) -> Result<DMatrix<f64>> {
-    Problem::new(a, b, q, r, Some(true))?.solve_dare()
+    Ok(Problem::new(a, b, q, r, Some(true))?.solve(true)?.0)
 }
 
 /// Relative residual of `S` in the CARE:
@@ -304,7 +300,7 @@ impl<'a> Problem<'a> {
         let q_min = SymmetricEigen::try_new(q.clone(), f64::EPSILON, 1000)
             .map_or(f64::NAN, |e| e.eigenvalues.min());
         // NaN (no convergence) fails this test too.
-        if q_min.is_nan() || q_min < -SYM_TOL * q.norm() {
+        if q_min.is_nan() || q_min < -SYM_TOL * fro(&q) {
             return Err(Error::invalid(
                 "Q",
                 format!("{} (smallest eigenvalue {q_min:e})", fmt_matrix(&q)),
@@ -322,6 +318,90 @@ impl<'a> Problem<'a> {
 
     fn n(&self) -> usize {
         self.a.nrows()
+    }
+
+    /// The same problem with `Q` and `R` divided by `sigma`, a power of two (so exactly):
+    /// its solution is `S / sigma`, its gain the same `K`.
+    fn scaled(&self, sigma: f64) -> Option<Problem<'a>> {
+        let r = &self.r / sigma;
+        let r_chol = Cholesky::new(r.clone())?;
+        Some(Problem {
+            a: self.a,
+            b: self.b,
+            q: &self.q / sigma,
+            r,
+            r_chol,
+        })
+    }
+
+    /// The stabilizing `S` and its gain `K`, computed on a copy scaled so that `S` is of
+    /// unit size. Both solvers work to a tolerance relative to their iterates, and with
+    /// weights near 1e-300 (or 1e+300) the products they form under- or overflow: dlqr with
+    /// `Q = R = 3e-304` came out 1.5 % off. Scaling `Q` and `R` together leaves `K` alone and
+    /// scales `S`, so a first solve with `R` at unit size gives `S`'s size, and when that is
+    /// far from 1 a second solve at that scale gives `S` to rounding level.
+    fn solve(&self, discrete: bool) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+        let attempt = |sigma: f64| -> Result<(f64, Problem<'a>, DMatrix<f64>)> {
+            if !(sigma.is_normal() && sigma > 0.0) {
+                return Err(riccati("the weights cannot be scaled to unit size", f64::NAN));
+            }
+            let p = self
+                .scaled(sigma)
+                .ok_or_else(|| riccati("R lost its definiteness when scaled", f64::NAN))?;
+            let s = if discrete {
+                p.solve_dare()?
+            } else {
+                p.solve_care()?
+            };
+            Ok((sigma, p, s))
+        };
+        let (sigma, p, s_unit) = match attempt(pow2(fro(&self.r))) {
+            Ok(first) => {
+                let size = fro(&first.2);
+                let far = size > 0.0 && !(2f64.powi(-20)..=2f64.powi(20)).contains(&size);
+                match far.then(|| attempt(first.0 * pow2(size))) {
+                    Some(Ok(second))
+                        if self.residual(&(&second.2 * second.0), discrete)
+                            <= self.residual(&(&first.2 * first.0), discrete) =>
+                    {
+                        second
+                    }
+                    _ => first,
+                }
+            }
+            // R's scale may be the wrong one by many decades (Q >> R): try Q's.
+            Err(e) => match fro(&self.q) {
+                qs if qs > 0.0 => attempt(pow2(qs)).map_err(|_| e)?,
+                _ => return Err(e),
+            },
+        };
+        let k = if discrete {
+            p.dare_gain(&s_unit)
+                .ok_or_else(|| riccati("R + B'SB is singular", f64::NAN))?
+        } else {
+            p.care_gain(&s_unit)
+        };
+        let s = s_unit * sigma;
+        // Checked again as given: scaled back, S can under- or overflow and lose its digits.
+        let residual = self.residual(&s, discrete);
+        if !s.iter().all(|v| v.is_finite()) || residual.is_nan() || residual > RESIDUAL_LIMIT {
+            return Err(riccati(
+                "the solution, scaled back to the given Q and R, under- or overflows f64",
+                residual,
+            ));
+        }
+        Ok((s, k))
+    }
+
+    fn residual(&self, s: &DMatrix<f64>, discrete: bool) -> f64 {
+        if !s.iter().all(|v| v.is_finite()) {
+            return f64::INFINITY;
+        }
+        if discrete {
+            self.dare_residual(s).map_or(f64::INFINITY, relative)
+        } else {
+            relative(self.care_residual(s))
+        }
     }
 
     fn check_solution_arg(&self, s: &DMatrix<f64>) -> Result<()> {
@@ -349,7 +429,7 @@ impl<'a> Problem<'a> {
         let ats = self.a.transpose() * s;
         let sa = s * self.a;
         let sgs = (self.b.transpose() * s).transpose() * self.care_gain(s);
-        let scale = self.q.norm() + ats.norm() + sa.norm() + sgs.norm();
+        let scale = fro(&self.q) + fro(&ats) + fro(&sa) + fro(&sgs);
         (&ats + &sa - &sgs + &self.q, scale)
     }
 
@@ -359,7 +439,7 @@ impl<'a> Problem<'a> {
         let atsa = self.a.transpose() * &sa;
         let k = self.dare_gain(s)?;
         let f = (self.b.transpose() * &sa).transpose() * k;
-        let scale = self.q.norm() + atsa.norm() + f.norm() + s.norm();
+        let scale = fro(&self.q) + fro(&atsa) + fro(&f) + fro(s);
         Some((&atsa - &f + &self.q - s, scale))
     }
 
@@ -414,7 +494,7 @@ impl<'a> Problem<'a> {
             _ => {
                 // Q + δI is detectable whatever Q is, so its SDA solution gives a stabilizing
                 // gain; δ is measured in units of 1/||G||, the scale on which G H matters.
-                let delta = 1e-2 * (self.q.norm() + 1.0 / g.norm().max(f64::MIN_POSITIVE));
+                let delta = 1e-2 * (fro(&self.q) + 1.0 / fro(&g).max(f64::MIN_POSITIVE));
                 let n = self.n();
                 let s0 = sda(self.a, &g, &(&self.q + DMatrix::identity(n, n) * delta))
                     .ok_or_else(|| on_circle("the doubling iteration did not converge"))?;
@@ -453,9 +533,9 @@ impl<'a> Problem<'a> {
             let next = self
                 .hewer_step(&s)
                 .ok_or_else(|| on_circle("Hewer's iteration met a singular Stein equation"))?;
-            let change = (&next - &s).norm();
+            let change = fro(&(&next - &s));
             s = next;
-            if change <= 1e-14 * s.norm() {
+            if change <= 1e-14 * fro(&s) {
                 return Ok(s);
             }
         }
@@ -534,7 +614,7 @@ fn matrix_sign(h: &DMatrix<f64>) -> Result<DMatrix<f64>> {
             (-log_det / dim as f64).exp()
         };
         let next = (&z * c + inv / c) * 0.5;
-        let change = (&next - &z).norm() / next.norm();
+        let change = fro(&(&next - &z)) / fro(&next);
         z = next;
         if !change.is_finite() {
             return Err(on_axis("the sign iteration diverged"));
@@ -570,7 +650,7 @@ fn sda(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>) -> Option<DMatrix<f
         let h_next = symmetrize(&hk + ak.transpose() * &hk * &wa);
         gk = symmetrize(&gk + &ak * wg * ak.transpose());
         ak = &ak * wa;
-        let change = (&h_next - &hk).norm() / h_next.norm().max(f64::MIN_POSITIVE);
+        let change = fro(&(&h_next - &hk)) / fro(&h_next).max(f64::MIN_POSITIVE);
         hk = h_next;
         if !change.is_finite() {
             return None;
@@ -638,8 +718,23 @@ fn is_stable(e: &[Complex<f64>], discrete: bool) -> bool {
     }
 }
 
+/// The power of two nearest `x > 0` (scaling by it is exact).
+fn pow2(x: f64) -> f64 {
+    2f64.powi(x.log2().round() as i32)
+}
+
+/// The Frobenius norm without the underflow (and overflow) of its squares: with weights
+/// near 1e-188 the plain norm of Q is 0, and a 4 % error in S had a residual of 0.
+fn fro(m: &DMatrix<f64>) -> f64 {
+    let big = m.amax();
+    if big == 0.0 || !big.is_finite() {
+        return big;
+    }
+    big * (m / big).norm()
+}
+
 fn relative((res, scale): (DMatrix<f64>, f64)) -> f64 {
-    let num = res.norm();
+    let num = fro(&res);
     if scale > 0.0 {
         num / scale
     } else {
@@ -671,8 +766,8 @@ fn symmetrize(m: DMatrix<f64>) -> DMatrix<f64> {
 
 /// The symmetric part of `m`, after checking that `m` is symmetric to `SYM_TOL`.
 fn symmetric_part(name: &str, m: &DMatrix<f64>, expected: &str) -> Result<DMatrix<f64>> {
-    let asym = (m - m.transpose()).norm();
-    if asym > SYM_TOL * m.norm() {
+    let asym = fro(&(m - m.transpose()));
+    if asym > SYM_TOL * fro(m) {
         return Err(Error::invalid(
             name,
             format!("{} (||{name} - {name}'|| = {asym:e})", fmt_matrix(m)),
@@ -886,6 +981,52 @@ mod tests {
                 d.k
             );
             assert!((d.e[0].re - (a - b * k)).abs() <= 1e-13 && d.e[0].im == 0.0);
+        }
+    }
+
+    #[test]
+    fn tiny_and_huge_weights_keep_the_closed_forms() {
+        // Issue 5: with Q = R = 3.06e-304 dlqr returned S 1.5 % off (5.93e-304 for 6.02e-304)
+        // and lqr with Q = 1.26e-188 4 % off, the residual check blind to it (its squares
+        // underflowed). The closed forms are written in Q / R and S / R, which stay finite.
+        for &(a, b, q, r) in &[
+            (3.91415437, 3.91415437, 3.05997111e-304, 3.05997111e-304),
+            (3.91415437, 3.91415437, 3.05997111e+149, 3.05997111e+149),
+            (0.5, 1.0, 1e-200, 1e-100),
+            (1.2, 0.3, 1e140, 1e149),
+        ] {
+            let d = dlqr(&one(a), &one(b), &one(q), &one(r)).unwrap();
+            let qr = q / r;
+            let p = 1.0 - a * a - qr * b * b;
+            let disc = (p * p + 4.0 * b * b * qr).sqrt();
+            // The root without cancellation on either sign of p.
+            let s_r = if p > 0.0 {
+                2.0 * qr / (p + disc)
+            } else {
+                (disc - p) / (2.0 * b * b)
+            };
+            let k = b * s_r * a / (1.0 + b * b * s_r);
+            let got = d.s[(0, 0)] / r;
+            assert!((got - s_r).abs() <= 1e-12 * s_r, "dlqr q={q:e} r={r:e}: S/R {got} vs {s_r}");
+            assert!((d.k[(0, 0)] - k).abs() <= 1e-12 * k.abs(), "{} vs {k}", d.k);
+        }
+        for &(a, b, q, r) in &[
+            (-2.7050371, 1.0956935, 1.26122271e-188, 1.0956935),
+            (-2.7050371, 1.0956935, 1.0, 1e-250),
+            (0.7, 2.0, 1e-290, 1e-280),
+            (0.0, 1.0, 1e140, 1e-5),
+        ] {
+            let d = lqr(&one(a), &one(b), &one(q), &one(r)).unwrap();
+            // The stabilizing root of 2 a S - S^2 b^2 / r + q = 0, S = r (a + root) / b^2 =
+            // q / (root - a), each form where it does not cancel.
+            let root = (a * a + b * b * (q / r)).sqrt();
+            let s = if a > 0.0 {
+                r * (a + root) / (b * b)
+            } else {
+                q / (root - a)
+            };
+            assert!((d.s[(0, 0)] - s).abs() <= 1e-12 * s, "lqr q={q:e} r={r:e}: {} vs {s:e}", d.s);
+            assert!((d.e[0].re + root).abs() <= 1e-12 * root, "{:?}", d.e);
         }
     }
 

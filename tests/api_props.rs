@@ -1091,7 +1091,6 @@ fn fault_lqr_pbh_svd_panics_on_huge_entries() {
 /// (5.93e-304 vs 6.02e-304), and the residual check (rust/lqr.rs, limit 1e-8) lets it
 /// through. Should be accurate (scale internally) or an `Err(Riccati)` with the residual.
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
 fn fault_dlqr_inaccurate_with_tiny_weights() {
     let one = |v: f64| DMatrix::from_element(1, 1, v);
     let (a, w) = (3.91415437, 3.05997111e-304);

@@ -1702,6 +1702,19 @@ def test_fault_motor_derived_quantities_overflow():
         assert all_finite(mo.electrical_time_constant(), mo.voltage_for(1.0, 1.0)), kw
 
 
+def test_fault_dlqr_weights_at_the_underflow_threshold():
+    """dip.dlqr([[1.0957]], [[1.0957]], [[2.2e-308]], [[2.2e-308]]) (weights at the smallest
+    normal float) returned an S whose relative DARE residual is 1.9e-2. Q and R are scaled
+    to unit size inside the solver now; S must satisfy S = Q R-scaled closed form."""
+    a = b = 1.0956935
+    w = 2.2250738585072014e-308
+    _, S, _ = dip.dlqr([[a]], [[b]], [[w]], [[w]])
+    # With Q = R = w: b^2 s^2 + (1 - a^2 - b^2) s - 1 = 0 for s = S / w.
+    p = 1.0 - a * a - b * b
+    s = (-p + math.sqrt(p * p + 4.0 * b * b)) / (2.0 * b * b)
+    assert abs(S[0, 0] / w - s) <= 1e-9 * s, (S, s * w)
+
+
 # --------------------------------------------------------------------------------------------
 # The report
 # --------------------------------------------------------------------------------------------
@@ -1733,10 +1746,7 @@ def test_zz_report():
 # Faults these tests found that are not fixed yet (issue 5 is still open). Each test stays
 # here and must keep failing until its fault is fixed: strict, so that a fix that makes it
 # pass also removes it from this list.
-OPEN_FAULTS = {
-    "test_lqr_dlqr": "with several bad arguments the error names another one; tiny weights",
-    "test_fault_riccati_loses_accuracy_with_tiny_weights": "fault 12: underflowing weights",
-}
+OPEN_FAULTS: dict = {}
 for _name, _why in OPEN_FAULTS.items():
     globals()[_name] = pytest.mark.xfail(strict=True, reason=f"open fault: {_why}")(
         globals()[_name]
