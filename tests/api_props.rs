@@ -1,6 +1,7 @@
 //! Property tests of the Rust API (issue 5): arbitrary inputs, one contract.
 //!
-//! Each property feeds 2,000 generated inputs (`DIP_PROPTEST_CASES` overrides) to one entry
+//! Each property feeds 2,000 generated inputs (`DIP_PROPTEST_CASES` overrides), drawn from
+//! a fixed seed (`DIP_PROPTEST_SEED` overrides, so CI is deterministic), to one entry
 //! point: `Model::from_links` / `from_coefficients` / `uniform_rods` / `with_friction` /
 //! `with_motors`, `Model::accel_with` and friends, `linearize::jacobians` /
 //! `linearize::linearize`, `lqr::lqr` / `lqr::dlqr`, `discretize::c2d_zoh`, `sim::simulate`
@@ -27,7 +28,7 @@ use dip::pid::Pid;
 use dip::sim::{simulate, SimConfig, Status};
 use nalgebra::{DMatrix, Matrix2x4};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use proptest::test_runner::{Config, RngAlgorithm, RngSeed, TestCaseError, TestRunner};
 use std::collections::BTreeMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Mutex;
@@ -42,6 +43,15 @@ fn cases() -> u32 {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(2000)
+}
+
+/// The RNG seed: fixed, so that CI runs the same inputs every time and a failure found there
+/// reproduces locally; `DIP_PROPTEST_SEED=n` explores other inputs.
+fn seed() -> u64 {
+    std::env::var("DIP_PROPTEST_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(5)
 }
 
 fn collect_mode() -> bool {
@@ -97,6 +107,10 @@ where
     let mut runner = TestRunner::new(Config {
         cases: cases(),
         failure_persistence: None,
+        // ChaCha from a fixed seed: the same sequence on every platform and proptest 1.x
+        // (TestRng::from_seed's promise), whatever PROPTEST_RNG_* the environment sets.
+        rng_algorithm: RngAlgorithm::ChaCha,
+        rng_seed: RngSeed::Fixed(seed()),
         ..Config::default()
     });
     let result = runner.run(&strategy, |input| {
@@ -120,11 +134,12 @@ where
     });
     let t = tally.lock().unwrap();
     eprintln!(
-        "api_props {:<22} {:>6} cases ({} ok, {} err) in {:.2} s",
+        "api_props {:<22} {:>6} cases ({} ok, {} err, seed {}) in {:.2} s",
         t.name,
         t.cases,
         t.ok,
         t.err,
+        seed(),
         start.elapsed().as_secs_f64()
     );
     for (kind, (n, input)) in &t.faults {
@@ -327,7 +342,7 @@ const LINK_NAMES: [&str; 11] = [
 ];
 
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
+#[ignore = "open fault, issue 5: Model::uniform_rods / from_links name a derived I1, I2 or p1 that overflowed (rust/model.rs, outside this pass; the Python layer names l1 / m1)"]
 fn model_construction() {
     let strategy = proptest::collection::vec(any_f64(), 11);
     check("Model constructors", strategy, |tally, v| {
@@ -467,7 +482,7 @@ fn with_motors_keeps_the_model_usable() {
 // ---------------------------------------------------------------------------------------------
 
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
+#[ignore = "open fault, issue 5: accel_with, inverse_dynamics, energy and friction_power have no error path and overflow at finite extreme states (rust/model.rs, outside this pass; the Python layer checks the results and names x)"]
 fn dynamics_are_finite() {
     let strategy = (models(), states(finite_f64()), vec2s(finite_f64()), kinds());
     check("Model dynamics", strategy, |tally, (model, x, u, kind)| {
@@ -983,7 +998,7 @@ fn fault_with_motors_singular_mass_matrix() {
 /// the Python layer returns it silently. Should be rejected (the Python binding can check the
 /// result and name `x`) or bounded.
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
+#[ignore = "open fault, issue 5: Model::accel has no error path (rust/model.rs, outside this pass; the Python layer names x)"]
 fn fault_accel_overflows_at_a_finite_state() {
     let acc = Model::paper().accel(&State::new(0.1, 1e200, 0.0, 0.0), Vec2::zeros());
     assert!(finite(acc.as_slice()), "accel = {acc:?}");
@@ -1015,7 +1030,7 @@ fn fault_c2d_hangs_on_huge_a_dt() {
 /// (derived values overflowed). rust/model.rs `LinkParams::uniform_rods` / `from_links`
 /// should name `l1` (the argument whose size overflowed).
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
+#[ignore = "open fault, issue 5: rust/model.rs names the derived I1 / p1 (outside this pass; the Python layer names l1)"]
 fn fault_errors_name_derived_parameters() {
     for r in [
         Model::uniform_rods(0.5, 0.5, 1e200, 1.0),
