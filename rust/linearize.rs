@@ -130,7 +130,9 @@ pub fn linearize(
     let force = kind.to_generalized(u).abs().max();
     if !force.is_finite() {
         // Joint torques near f64::MAX whose difference t1 - t2 overflows.
-        return Err(blame("an input whose generalized torques [t1 - t2, t2] are finite"));
+        return Err(blame(
+            "an input whose generalized torques [t1 - t2, t2] are finite",
+        ));
     }
     let acc = model.accel_with(x_eq, u, kind);
     // Scale: the accelerations that gravity and the input alone would cause. The tolerance

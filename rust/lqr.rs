@@ -343,7 +343,10 @@ impl<'a> Problem<'a> {
     fn solve(&self, discrete: bool) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
         let attempt = |sigma: f64| -> Result<(f64, Problem<'a>, DMatrix<f64>)> {
             if !(sigma.is_normal() && sigma > 0.0) {
-                return Err(riccati("the weights cannot be scaled to unit size", f64::NAN));
+                return Err(riccati(
+                    "the weights cannot be scaled to unit size",
+                    f64::NAN,
+                ));
             }
             let p = self
                 .scaled(sigma)
@@ -1007,7 +1010,10 @@ mod tests {
             };
             let k = b * s_r * a / (1.0 + b * b * s_r);
             let got = d.s[(0, 0)] / r;
-            assert!((got - s_r).abs() <= 1e-12 * s_r, "dlqr q={q:e} r={r:e}: S/R {got} vs {s_r}");
+            assert!(
+                (got - s_r).abs() <= 1e-12 * s_r,
+                "dlqr q={q:e} r={r:e}: S/R {got} vs {s_r}"
+            );
             assert!((d.k[(0, 0)] - k).abs() <= 1e-12 * k.abs(), "{} vs {k}", d.k);
         }
         for &(a, b, q, r) in &[
@@ -1025,7 +1031,11 @@ mod tests {
             } else {
                 q / (root - a)
             };
-            assert!((d.s[(0, 0)] - s).abs() <= 1e-12 * s, "lqr q={q:e} r={r:e}: {} vs {s:e}", d.s);
+            assert!(
+                (d.s[(0, 0)] - s).abs() <= 1e-12 * s,
+                "lqr q={q:e} r={r:e}: {} vs {s:e}",
+                d.s
+            );
             assert!((d.e[0].re + root).abs() <= 1e-12 * root, "{:?}", d.e);
         }
     }

@@ -13,6 +13,9 @@
 
 use crate::error::{check_nonneg, check_positive, Error, Result};
 
+/// A derived quantity of the constants: what it is, its value, and its named factors.
+type Product<'a> = (&'a str, f64, &'a [(&'a str, f64)]);
+
 /// One DC motor with its gearbox and supply limit (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Motor {
@@ -69,7 +72,7 @@ impl Motor {
         // km / J and B / J are not checked: a rotor that light is a valid motor whose
         // free-rotor step response needs an impractically small step (`step_response` says
         // so); in the joint model J enters only as J n^2.
-        let products: [(&str, f64, &[(&str, f64)]); 13] = [
+        let products: [Product; 13] = [
             ("kb / L", kb / l, &[kbn, ln]),
             ("n km v_max / R", n * km * v_max / r, &[nn, kmn, vn, rn]),
             ("the stall current v_max / R", v_max / r, &[vn, rn]),

@@ -986,7 +986,10 @@ fn fault_with_motors_singular_mass_matrix() {
     let x = State::new(0.1, 0.0, 0.0, 0.0);
     let r = catch_unwind(|| jacobians(&folded, &x, Vec2::zeros(), InputKind::Generalized));
     assert!(
-        matches!(r, Ok(Ok(_) | Err(Error::MassMatrixNotPositiveDefinite { .. }))),
+        matches!(
+            r,
+            Ok(Ok(_) | Err(Error::MassMatrixNotPositiveDefinite { .. }))
+        ),
         "jacobians panicked or failed: {r:?}"
     );
     let acc = folded.accel(&x, Vec2::zeros());

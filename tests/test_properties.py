@@ -1032,7 +1032,7 @@ def test_c2d(n, m, data, dt):
     a = c.array("A", A, {(n, n)})
     rows = a.shape[0] if a is not None else n
     c.array("B", B, {(rows, k) for k in range(1, 8)})  # any number of inputs >= 1
-    r = c.scalar("dt", dt, positive)
+    c.scalar("dt", dt, positive)
     if a is None:
         c.also.add("B")
     b = as_float_array(B)
@@ -1686,12 +1686,14 @@ def test_fault_motor_derived_quantities_overflow():
     electrical_time_constant() and voltage_for(1, 1). rust/motor.rs `Motor::new` now checks
     them and names the most extreme constant of the product (it named n for all of them)."""
     cases = [
-        (dict(L=1.2325626577308534e291, R=2.2250738585072014e-308, km=2.0333478658475546e-08,
-              kb=2.2250738585072014e-308, J=0.003990060439239239, B=0.4575461256430162,
-              n=0.0006798825339896616), {"L", "R"}),
-        (dict(L=2.824519215274178e-07, R=4.385211693529474e-06, km=487.0465609835901,
-              kb=1.509065686121733e40, J=668.085760823092, B=0.0002553066709184254, n=1e150,
-              v_max=1.874102186964772), {"n", "kb"}),
+        ({"L": 1.2325626577308534e291, "R": 2.2250738585072014e-308,
+          "km": 2.0333478658475546e-08, "kb": 2.2250738585072014e-308,
+          "J": 0.003990060439239239, "B": 0.4575461256430162, "n": 0.0006798825339896616},
+         {"L", "R"}),
+        ({"L": 2.824519215274178e-07, "R": 4.385211693529474e-06, "km": 487.0465609835901,
+          "kb": 1.509065686121733e40, "J": 668.085760823092, "B": 0.0002553066709184254,
+          "n": 1e150, "v_max": 1.874102186964772},
+         {"n", "kb"}),
     ]  # fmt: skip
     for kw, names in cases:
         try:
