@@ -58,10 +58,19 @@ pub(crate) fn balance(m: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
     for _ in 0..(100 + 10 * n) {
         let mut changed = false;
         for i in 0..n {
-            let mut c = a.column(i).norm();
-            let mut r = a.row(i).norm();
             let mut ca = a.column(i).amax();
             let mut ra = a.row(i).amax();
+            // 2-norms without squaring the entries: a column of 1e305 is not infinite.
+            let mut c = if ca > 0.0 {
+                ca * (a.column(i) / ca).norm()
+            } else {
+                0.0
+            };
+            let mut r = if ra > 0.0 {
+                ra * (a.row(i) / ra).norm()
+            } else {
+                0.0
+            };
             if c == 0.0 || r == 0.0 || !(c.is_finite() && r.is_finite()) {
                 continue;
             }

@@ -290,14 +290,15 @@ pub fn step_response(
     dt: f64,
     locked: bool,
 ) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    // In signature order, so that with several bad arguments the first is named.
     motor.validate()?;
-    check_positive("dt", dt)?;
-    if !(t_end.is_finite() && t_end >= 0.0) {
-        return Err(Error::invalid("t_end", t_end, "a finite number >= 0"));
-    }
     if !voltage.is_finite() {
         return Err(Error::invalid("voltage", voltage, "a finite number"));
     }
+    if !(t_end.is_finite() && t_end >= 0.0) {
+        return Err(Error::invalid("t_end", t_end, "a finite number >= 0"));
+    }
+    check_positive("dt", dt)?;
     let n = (t_end / dt).round() as usize;
     if n > crate::sim::MAX_SAMPLES {
         return Err(Error::invalid(
@@ -342,6 +343,13 @@ pub fn step_response(
     }
     let poles = crate::linear::eigenvalues(&nalgebra::DMatrix::from_row_slice(2, 2, &jacobian))
         .ok_or_else(no_step)?;
+    // The motor is passive (R, B >= 0): its poles have Re <= 0. A lightly damped rotor whose
+    // imaginary part is 1e136 leaves the real part below rounding, and a computed Re > 0
+    // would make rk4_step_limit skip the pole (no limit at all, then samples overflow).
+    let poles: Vec<_> = poles
+        .iter()
+        .map(|z| nalgebra::Complex::new(z.re.min(0.0), z.im))
+        .collect();
     let limit = crate::integrate::rk4_step_limit(&poles);
     if limit.is_nan() || limit <= 0.0 {
         return Err(no_step());
@@ -374,6 +382,35 @@ pub const PAPER_MOTOR_DEN: [f64; 3] = [2.637852e-9, 0.0011488426, 27.190012];
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_lightly_damped_rotor_whose_damping_is_below_rounding_still_limits_the_step() {
+        // Issue 5 (proptest, seed 2): poles -0.7 +- 3.7e136 i; the computed real part is
+        // rounding noise of either sign, and a positive one used to remove the step limit,
+        // so the RK4 samples overflowed. dt far above 2.8 / |pole| must be refused.
+        let m = Motor::new(
+            1.1510115462229205e35,
+            0.00475246474739021,
+            0.0029533151130833237,
+            584.1776526023767,
+            1.09934608257803e-308,
+            1.533990394313956e-308,
+            3.6116686054733917,
+            2.919176481543388,
+        )
+        .unwrap();
+        match step_response(
+            &m,
+            5.972167401038961e-3,
+            94.0 * 5.5166224883026467e-5,
+            5.5166224883026467e-5,
+            false,
+        ) {
+            Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, "dt"),
+            Ok((_, i, w)) => panic!("accepted: i {:?}, w {:?}", &i[..3], &w[..3]),
+            Err(e) => panic!("{e}"),
+        }
+    }
 
     #[test]
     fn paper_motor_reproduces_the_printed_transfer_function() {

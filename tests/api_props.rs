@@ -937,6 +937,10 @@ fn motor_new_and_step_response() {
             if !(dt.is_finite() && dt > 0.0) {
                 bad.extend(["dt", "t_end"]);
             }
+            // k dt overflows for dt near f64::MAX: that t_end is invalid too.
+            if !t_end.is_finite() {
+                bad.push("t_end");
+            }
             if !volt.is_finite() {
                 bad.push("voltage");
             }
