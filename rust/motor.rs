@@ -13,6 +13,9 @@
 
 use crate::error::{check_nonneg, check_positive, Error, Result};
 
+/// A derived quantity of the constants: what it is, its value, and its named factors.
+type Product<'a> = (&'a str, f64, &'a [(&'a str, f64)]);
+
 /// One DC motor with its gearbox and supply limit (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Motor {
@@ -53,22 +56,50 @@ impl Motor {
         for (name, v) in [("kb", kb), ("J", j), ("B", b)] {
             check_nonneg(name, v)?;
         }
-        // The products the model uses must stay finite too.
-        for (what, v) in [
-            ("n km v_max / R", n * km * v_max / r),
-            ("J n^2", j * n * n),
-            ("B n^2", b * n * n),
-            ("kb n", kb * n),
-            ("R / L", r / l),
-            ("J L", j * l),
-            ("J R + B L", j * r + b * l),
-            ("B R + km kb", b * r + km * kb),
-        ] {
+        // The products the model and the derived quantities use must stay finite too.
+        // Each is blamed on its most extreme factor (farthest from 1 in decades): that is
+        // the constant to fix, and always one the caller passed.
+        let (ln, rn, kmn, kbn, jn, bn, nn, vn) = (
+            ("L", l),
+            ("R", r),
+            ("km", km),
+            ("kb", kb),
+            ("J", j),
+            ("B", b),
+            ("n", n),
+            ("v_max", v_max),
+        );
+        // km / J and B / J are not checked: a rotor that light is a valid motor whose
+        // free-rotor step response needs an impractically small step (`step_response` says
+        // so); in the joint model J enters only as J n^2.
+        let products: [Product; 13] = [
+            ("kb / L", kb / l, &[kbn, ln]),
+            ("n km v_max / R", n * km * v_max / r, &[nn, kmn, vn, rn]),
+            ("the stall current v_max / R", v_max / r, &[vn, rn]),
+            ("J n^2", j * n * n, &[jn, nn]),
+            ("B n^2", b * n * n, &[bn, nn]),
+            ("kb n", kb * n, &[kbn, nn]),
+            ("R / L", r / l, &[rn, ln]),
+            ("L / R", l / r, &[ln, rn]),
+            ("J L", j * l, &[jn, ln]),
+            ("J R + B L", j * r + b * l, &[jn, rn, bn, ln]),
+            ("B R + km kb", b * r + km * kb, &[bn, rn, kmn, kbn]),
+            // The back-EMF current's torque, n km (kb n w) / R at w = 1 (`voltage_for`).
+            ("n^2 km kb / R", n * km * (kb * n) / r, &[nn, kmn, kbn, rn]),
+            ("R / (n km)", r / (n * km), &[rn, nn, kmn]),
+        ];
+        for (what, v, factors) in products {
             if !v.is_finite() {
+                let (name, value) = factors
+                    .iter()
+                    .copied()
+                    .filter(|(_, x)| *x != 0.0)
+                    .max_by(|a, b| a.1.log10().abs().total_cmp(&b.1.log10().abs()))
+                    .unwrap_or(factors[0]);
                 return Err(Error::invalid(
-                    "n",
-                    n,
-                    &format!("a gear ratio and constants for which {what} is finite"),
+                    name,
+                    value,
+                    &format!("a value for which {what} is finite, with the other constants"),
                 ));
             }
         }
@@ -259,14 +290,15 @@ pub fn step_response(
     dt: f64,
     locked: bool,
 ) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    // In signature order, so that with several bad arguments the first is named.
     motor.validate()?;
-    check_positive("dt", dt)?;
-    if !(t_end.is_finite() && t_end >= 0.0) {
-        return Err(Error::invalid("t_end", t_end, "a finite number >= 0"));
-    }
     if !voltage.is_finite() {
         return Err(Error::invalid("voltage", voltage, "a finite number"));
     }
+    if !(t_end.is_finite() && t_end >= 0.0) {
+        return Err(Error::invalid("t_end", t_end, "a finite number >= 0"));
+    }
+    check_positive("dt", dt)?;
     let n = (t_end / dt).round() as usize;
     if n > crate::sim::MAX_SAMPLES {
         return Err(Error::invalid(
@@ -287,30 +319,40 @@ pub fn step_response(
         };
         nalgebra::Vector2::new(di, dw)
     };
-    let limit = crate::integrate::rk4_step_limit(
-        &crate::linear::eigenvalues(&nalgebra::DMatrix::from_row_slice(
-            2,
-            2,
-            &if locked {
-                [-m.r / m.l, 0.0, 0.0, 0.0]
-            } else {
-                [-m.r / m.l, -m.kb / m.l, m.km / m.j, -m.b / m.j]
-            },
-        ))
-        .ok_or_else(|| {
-            Error::invalid(
-                "J",
-                m.j,
-                "a rotor inertia for which the motor's poles can be computed",
-            )
-        })?,
-    );
+    // J = 0 (or locked): the rotor speed is not integrated (`dw = 0` above).
+    let jacobian = if locked || m.j == 0.0 {
+        [-m.r / m.l, 0.0, 0.0, 0.0]
+    } else {
+        [-m.r / m.l, -m.kb / m.l, m.km / m.j, -m.b / m.j]
+    };
+    // A pole beyond f64 (km / J with J ~ 1e-308) means no positive step is stable: the
+    // step is what cannot be chosen, so it is dt that is refused, with the reason.
+    let no_step = || {
+        Error::invalid(
+            "dt",
+            dt,
+            &format!(
+                "a stable RK4 step, but this motor has none: its poles (from R / L, kb / L, \
+                 km / J, B / J = {:e}, {:e}, {:e}, {:e}) overflow f64 (J = {:e}, L = {:e})",
+                -jacobian[0], -jacobian[1], jacobian[2], -jacobian[3], m.j, m.l
+            ),
+        )
+    };
+    if !jacobian.iter().all(|v| v.is_finite()) {
+        return Err(no_step());
+    }
+    let poles = crate::linear::eigenvalues(&nalgebra::DMatrix::from_row_slice(2, 2, &jacobian))
+        .ok_or_else(no_step)?;
+    // The motor is passive (R, B >= 0): its poles have Re <= 0. A lightly damped rotor whose
+    // imaginary part is 1e136 leaves the real part below rounding, and a computed Re > 0
+    // would make rk4_step_limit skip the pole (no limit at all, then samples overflow).
+    let poles: Vec<_> = poles
+        .iter()
+        .map(|z| nalgebra::Complex::new(z.re.min(0.0), z.im))
+        .collect();
+    let limit = crate::integrate::rk4_step_limit(&poles);
     if limit.is_nan() || limit <= 0.0 {
-        return Err(Error::invalid(
-            "J",
-            m.j,
-            "a rotor inertia giving finite motor poles",
-        ));
+        return Err(no_step());
     }
     if dt > limit {
         return Err(Error::invalid(
@@ -340,6 +382,35 @@ pub const PAPER_MOTOR_DEN: [f64; 3] = [2.637852e-9, 0.0011488426, 27.190012];
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_lightly_damped_rotor_whose_damping_is_below_rounding_still_limits_the_step() {
+        // Issue 5 (proptest, seed 2): poles -0.7 +- 3.7e136 i; the computed real part is
+        // rounding noise of either sign, and a positive one used to remove the step limit,
+        // so the RK4 samples overflowed. dt far above 2.8 / |pole| must be refused.
+        let m = Motor::new(
+            1.1510115462229205e35,
+            0.00475246474739021,
+            0.0029533151130833237,
+            584.1776526023767,
+            1.09934608257803e-308,
+            1.533990394313956e-308,
+            3.6116686054733917,
+            2.919176481543388,
+        )
+        .unwrap();
+        match step_response(
+            &m,
+            5.972167401038961e-3,
+            94.0 * 5.5166224883026467e-5,
+            5.5166224883026467e-5,
+            false,
+        ) {
+            Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, "dt"),
+            Ok((_, i, w)) => panic!("accepted: i {:?}, w {:?}", &i[..3], &w[..3]),
+            Err(e) => panic!("{e}"),
+        }
+    }
 
     #[test]
     fn paper_motor_reproduces_the_printed_transfer_function() {

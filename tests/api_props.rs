@@ -1,6 +1,7 @@
 //! Property tests of the Rust API (issue 5): arbitrary inputs, one contract.
 //!
-//! Each property feeds 2,000 generated inputs (`DIP_PROPTEST_CASES` overrides) to one entry
+//! Each property feeds 2,000 generated inputs (`DIP_PROPTEST_CASES` overrides), drawn from
+//! a fixed seed (`DIP_PROPTEST_SEED` overrides, so CI is deterministic), to one entry
 //! point: `Model::from_links` / `from_coefficients` / `uniform_rods` / `with_friction` /
 //! `with_motors`, `Model::accel_with` and friends, `linearize::jacobians` /
 //! `linearize::linearize`, `lqr::lqr` / `lqr::dlqr`, `discretize::c2d_zoh`, `sim::simulate`
@@ -27,7 +28,7 @@ use dip::pid::Pid;
 use dip::sim::{simulate, SimConfig, Status};
 use nalgebra::{DMatrix, Matrix2x4};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestCaseError, TestRunner};
+use proptest::test_runner::{Config, RngAlgorithm, RngSeed, TestCaseError, TestRunner};
 use std::collections::BTreeMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Mutex;
@@ -42,6 +43,15 @@ fn cases() -> u32 {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(2000)
+}
+
+/// The RNG seed: fixed, so that CI runs the same inputs every time and a failure found there
+/// reproduces locally; `DIP_PROPTEST_SEED=n` explores other inputs.
+fn seed() -> u64 {
+    std::env::var("DIP_PROPTEST_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(5)
 }
 
 fn collect_mode() -> bool {
@@ -97,6 +107,10 @@ where
     let mut runner = TestRunner::new(Config {
         cases: cases(),
         failure_persistence: None,
+        // ChaCha from a fixed seed: the same sequence on every platform and proptest 1.x
+        // (TestRng::from_seed's promise), whatever PROPTEST_RNG_* the environment sets.
+        rng_algorithm: RngAlgorithm::ChaCha,
+        rng_seed: RngSeed::Fixed(seed()),
         ..Config::default()
     });
     let result = runner.run(&strategy, |input| {
@@ -120,11 +134,12 @@ where
     });
     let t = tally.lock().unwrap();
     eprintln!(
-        "api_props {:<22} {:>6} cases ({} ok, {} err) in {:.2} s",
+        "api_props {:<22} {:>6} cases ({} ok, {} err, seed {}) in {:.2} s",
         t.name,
         t.cases,
         t.ok,
         t.err,
+        seed(),
         start.elapsed().as_secs_f64()
     );
     for (kind, (n, input)) in &t.faults {
@@ -327,7 +342,7 @@ const LINK_NAMES: [&str; 11] = [
 ];
 
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
+#[ignore = "open fault, issue 5: Model::uniform_rods / from_links name a derived I1, I2 or p1 that overflowed (rust/model.rs, outside this pass; the Python layer names l1 / m1)"]
 fn model_construction() {
     let strategy = proptest::collection::vec(any_f64(), 11);
     check("Model constructors", strategy, |tally, v| {
@@ -467,7 +482,7 @@ fn with_motors_keeps_the_model_usable() {
 // ---------------------------------------------------------------------------------------------
 
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
+#[ignore = "open fault, issue 5: accel_with, inverse_dynamics, energy and friction_power have no error path and overflow at finite extreme states (rust/model.rs, outside this pass; the Python layer checks the results and names x)"]
 fn dynamics_are_finite() {
     let strategy = (models(), states(finite_f64()), vec2s(finite_f64()), kinds());
     check("Model dynamics", strategy, |tally, (model, x, u, kind)| {
@@ -504,7 +519,6 @@ fn dynamics_are_finite() {
 }
 
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
 fn jacobians_do_not_panic() {
     let strategy = (models(), states(finite_f64()), vec2s(finite_f64()), kinds());
     check(
@@ -516,14 +530,17 @@ fn jacobians_do_not_panic() {
                 x.as_slice(),
                 u.as_slice()
             );
-            tally.lock().unwrap().ok += 1;
-            let (a, b) = jacobians(&model, &x, u, kind);
-            if !(finite(a.as_slice()) && finite(b.as_slice())) {
-                violation(
+            let r = jacobians(&model, &x, u, kind);
+            count(tally, &r);
+            match &r {
+                Ok((a, b)) if !(finite(a.as_slice()) && finite(b.as_slice())) => violation(
                     tally,
                     "jacobians: non-finite for a finite state and input",
                     &input,
-                )?;
+                )?,
+                // Every argument is valid here: a refusal must name x or u (an overflow).
+                Err(e) => check_err(tally, e, &[], &["x", "u"], &input)?,
+                _ => {}
             }
             Ok(())
         },
@@ -531,7 +548,6 @@ fn jacobians_do_not_panic() {
 }
 
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
 fn linearize_ok_or_named_error() {
     let x_eq = prop_oneof![
         states(any_f64()),
@@ -677,12 +693,7 @@ fn dlqr_ok_or_error() {
     lqr_property(true);
 }
 
-/// `c2d_zoh` hangs (nalgebra's `exp`) when `|A dt|` is this large: fault 3, see
-/// `fault_c2d_hangs_on_huge_a_dt`; such inputs are skipped here until that is fixed.
-const C2D_HANG_NORM: f64 = 1e30;
-
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
 fn c2d_ok_or_error() {
     let strategy = (1usize..=4, 1usize..=3).prop_flat_map(|(n, m)| {
         (
@@ -696,16 +707,6 @@ fn c2d_ok_or_error() {
     });
     check("discretize::c2d_zoh", strategy, |tally, (a, b, dt)| {
         let input = format!("A = {a:?}, B = {b:?}, dt = {dt:e}");
-        let big = a.amax().max(b.amax()) * dt.abs();
-        // `big` is inf (not NaN) here when it overflows: inputs and dt are finite and > 0.
-        if finite(a.as_slice())
-            && finite(b.as_slice())
-            && dt.is_finite()
-            && dt > 0.0
-            && big >= C2D_HANG_NORM
-        {
-            return Ok(()); // would hang: the regression test below keeps it visible
-        }
         let mut bad = vec![];
         if !(dt.is_finite() && dt > 0.0) {
             bad.push("dt");
@@ -893,7 +894,6 @@ fn simulate_ok_or_named_error() {
 const MOTOR_NAMES: [&str; 8] = ["L", "R", "km", "kb", "J", "B", "n", "v_max"];
 
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
 fn motor_new_and_step_response() {
     let strategy = (
         proptest::collection::vec(any_f64(), 8),
@@ -936,6 +936,10 @@ fn motor_new_and_step_response() {
             let mut bad = vec![];
             if !(dt.is_finite() && dt > 0.0) {
                 bad.extend(["dt", "t_end"]);
+            }
+            // k dt overflows for dt near f64::MAX: that t_end is invalid too.
+            if !t_end.is_finite() {
+                bad.push("t_end");
             }
             if !volt.is_finite() {
                 bad.push("voltage");
@@ -985,7 +989,13 @@ fn fault_with_motors_singular_mass_matrix() {
     };
     let x = State::new(0.1, 0.0, 0.0, 0.0);
     let r = catch_unwind(|| jacobians(&folded, &x, Vec2::zeros(), InputKind::Generalized));
-    assert!(r.is_ok(), "jacobians panicked");
+    assert!(
+        matches!(
+            r,
+            Ok(Ok(_) | Err(Error::MassMatrixNotPositiveDefinite { .. }))
+        ),
+        "jacobians panicked or failed: {r:?}"
+    );
     let acc = folded.accel(&x, Vec2::zeros());
     assert!(finite(acc.as_slice()), "accel = {acc:?}");
 }
@@ -995,7 +1005,7 @@ fn fault_with_motors_singular_mass_matrix() {
 /// the Python layer returns it silently. Should be rejected (the Python binding can check the
 /// result and name `x`) or bounded.
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
+#[ignore = "open fault, issue 5: Model::accel has no error path (rust/model.rs, outside this pass; the Python layer names x)"]
 fn fault_accel_overflows_at_a_finite_state() {
     let acc = Model::paper().accel(&State::new(0.1, 1e200, 0.0, 0.0), Vec2::zeros());
     assert!(finite(acc.as_slice()), "accel = {acc:?}");
@@ -1027,7 +1037,7 @@ fn fault_c2d_hangs_on_huge_a_dt() {
 /// (derived values overflowed). rust/model.rs `LinkParams::uniform_rods` / `from_links`
 /// should name `l1` (the argument whose size overflowed).
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
+#[ignore = "open fault, issue 5: rust/model.rs names the derived I1 / p1 (outside this pass; the Python layer names l1)"]
 fn fault_errors_name_derived_parameters() {
     for r in [
         Model::uniform_rods(0.5, 0.5, 1e200, 1.0),
@@ -1054,7 +1064,6 @@ fn fault_errors_name_derived_parameters() {
 /// "invalid A[1, 0] = inf", naming a matrix the caller never passed. Should be
 /// `NotEquilibrium` (or `InvalidParameter` naming `u_eq`).
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
 fn fault_linearize_tolerance_overflow() {
     let rods = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
     let r = linearize(
@@ -1104,7 +1113,6 @@ fn fault_lqr_pbh_svd_panics_on_huge_entries() {
 /// (5.93e-304 vs 6.02e-304), and the residual check (rust/lqr.rs, limit 1e-8) lets it
 /// through. Should be accurate (scale internally) or an `Err(Riccati)` with the residual.
 #[test]
-#[ignore = "open fault, issue 5: see the failing input this test prints; the hardening pass is not finished"]
 fn fault_dlqr_inaccurate_with_tiny_weights() {
     let one = |v: f64| DMatrix::from_element(1, 1, v);
     let (a, w) = (3.91415437, 3.05997111e-304);

@@ -1017,11 +1017,6 @@ def test_lqr_dlqr(prob):
     run(c, lambda: dip.dlqr(*prob), _lqr_check(arrays, True) if arrays else None)
 
 
-#: dip.c2d hangs when |A dt| is this large (fault 3, test_fault_c2d_hangs_on_huge_a_dt):
-#: such inputs are counted but not run here until that is fixed
-C2D_HANG_NORM = 1e30
-
-
 @MAIN_SETTINGS
 @given(
     n=st.integers(1, 4),
@@ -1037,17 +1032,10 @@ def test_c2d(n, m, data, dt):
     a = c.array("A", A, {(n, n)})
     rows = a.shape[0] if a is not None else n
     c.array("B", B, {(rows, k) for k in range(1, 8)})  # any number of inputs >= 1
-    r = c.scalar("dt", dt, positive)
+    c.scalar("dt", dt, positive)
     if a is None:
         c.also.add("B")
     b = as_float_array(B)
-    if r is not None and not c.invalid():
-        with np.errstate(all="ignore"):
-            big = max(np.abs(a).max() * abs(r), np.abs(b).max() * abs(r))
-        if not big < C2D_HANG_NORM:
-            COUNTS[c.entry] += 1
-            OUTCOMES[c.entry]["skipped (hang)"] += 1
-            return
 
     def check(res):
         Ad, Bd = res
@@ -1637,6 +1625,98 @@ def test_fault_riccati_loses_accuracy_with_tiny_weights():
     assert abs(S_tiny[0, 0] - S_ref) <= 1e-9 * S_ref, (S_tiny, S_ref)
 
 
+def test_fault_simulate_batch_x0_none_is_a_type_error():
+    """dip.simulate_batch(model, x0=None, ...) raised TypeError("missing batch argument 'x0'"):
+    rust/python/sweep.rs `parse_spec` read an explicit None as a missing key. x0 has no
+    default, and None is an array argument of the wrong shape (numpy: 0-d), so the answer is
+    the ShapeError naming x0 that any other 0-d x0 gets."""
+    with pytest.raises(dip.ShapeError) as info:
+        dip.simulate_batch(PAPER, None, 0.01, 1e-3, progress=False)
+    assert mentions(str(info.value), "x0"), str(info.value)
+
+
+def test_fault_first_named_argument_is_one_that_is_wrong():
+    """With a finite A whose norm overflows (only this library's limit) and a NaN or inf in
+    a later argument (wrong by any standard), dip.lqr / dlqr / c2d named A: rust/lqr.rs
+    checked each argument's entries and size together, one argument after the other. Now
+    every argument's finiteness comes first, in signature order, then the sizes."""
+    a, b, q = [[1.21861855]], [[1.21861855, 1e308, -3.78153699]], [[1.21861855]]
+    r = np.eye(3)
+    r[1, 1] = np.nan
+    for fn in (dip.lqr, dip.dlqr):
+        with pytest.raises(dip.InvalidParameterError) as info:
+            fn(a, b, q, r)
+        assert mentions(str(info.value), "R"), str(info.value)
+    with pytest.raises(dip.InvalidParameterError) as info:
+        dip.c2d([[-1e308, 1.0], [0.0, 1.0]], [[1.0], [-np.inf]], 1.0)
+    assert mentions(str(info.value), "B"), str(info.value)
+
+
+def test_fault_tune_pid_overflowing_closed_loop_names_K():
+    """dip.tune_pid with a finite K whose B K overflows failed with "invalid A[1, 0] = inf"
+    (LinearModel.closed_loop passed A - B K to LinearModel.new, which names its own A). The
+    caller passed K: rust/linear.rs `closed_loop` now names it."""
+    K = np.array([[-1e308, 1.42e139, -1.1e200, -1e308], [1e300, 1e300, 9.3e28, 0.0]])
+    with pytest.raises(dip.InvalidParameterError) as info:
+        dip.tune_pid(_LIN, K, 9.235)
+    msg = str(info.value)
+    assert mentions(msg, "K") and "A[" not in msg, msg
+
+
+def test_fault_linearize_overflow_names_u_eq_not_an_inner_matrix():
+    """Model.linearize(x_eq=[-0.754, 0, -2.787, 0], u_eq=[-1e308, -0.53], input="joint") on
+    short rods failed with "invalid A[1, 0] = -inf": the Jacobians overflowed and
+    LinearModel.new named the matrix it was given, which the caller never passed. The point
+    is too extreme to judge; the error now names u_eq (rust/linearize.rs)."""
+    model = dip.Model.uniform_rods(
+        m1=0.9205843860149922, m2=0.2554791369716047, l1=0.01331742916158958,
+        l2=1.7631062912049793, b1=0.05, b2=0.05,
+    )  # fmt: skip
+    with pytest.raises(dip.DipError) as info:
+        model.linearize([-0.7539660061502245, 0.0, -2.786639597614374, 0.0],
+                        [-1e308, -0.532039199], input="joint")  # fmt: skip
+    e = info.value
+    assert isinstance(e, dip.NotEquilibriumError) or mentions(str(e), "u_eq"), str(e)
+    assert "A[" not in str(e), str(e)
+
+
+def test_fault_motor_derived_quantities_overflow():
+    """dip.Motor accepted constants whose L / R (the electrical time constant) or
+    n km (kb n) / R (the back-EMF torque of voltage_for) overflows, and returned inf from
+    electrical_time_constant() and voltage_for(1, 1). rust/motor.rs `Motor::new` now checks
+    them and names the most extreme constant of the product (it named n for all of them)."""
+    cases = [
+        ({"L": 1.2325626577308534e291, "R": 2.2250738585072014e-308,
+          "km": 2.0333478658475546e-08, "kb": 2.2250738585072014e-308,
+          "J": 0.003990060439239239, "B": 0.4575461256430162, "n": 0.0006798825339896616},
+         {"L", "R"}),
+        ({"L": 2.824519215274178e-07, "R": 4.385211693529474e-06, "km": 487.0465609835901,
+          "kb": 1.509065686121733e40, "J": 668.085760823092, "B": 0.0002553066709184254,
+          "n": 1e150, "v_max": 1.874102186964772},
+         {"n", "kb"}),
+    ]  # fmt: skip
+    for kw, names in cases:
+        try:
+            mo = dip.Motor(**kw)
+        except dip.InvalidParameterError as e:
+            assert any(mentions(str(e), n) for n in names), str(e)
+            continue
+        assert all_finite(mo.electrical_time_constant(), mo.voltage_for(1.0, 1.0)), kw
+
+
+def test_fault_dlqr_weights_at_the_underflow_threshold():
+    """dip.dlqr([[1.0957]], [[1.0957]], [[2.2e-308]], [[2.2e-308]]) (weights at the smallest
+    normal float) returned an S whose relative DARE residual is 1.9e-2. Q and R are scaled
+    to unit size inside the solver now; S must satisfy S = Q R-scaled closed form."""
+    a = b = 1.0956935
+    w = 2.2250738585072014e-308
+    _, S, _ = dip.dlqr([[a]], [[b]], [[w]], [[w]])
+    # With Q = R = w: b^2 s^2 + (1 - a^2 - b^2) s - 1 = 0 for s = S / w.
+    p = 1.0 - a * a - b * b
+    s = (-p + math.sqrt(p * p + 4.0 * b * b)) / (2.0 * b * b)
+    assert abs(S[0, 0] / w - s) <= 1e-9 * s, (S, s * w)
+
+
 # --------------------------------------------------------------------------------------------
 # The report
 # --------------------------------------------------------------------------------------------
@@ -1651,7 +1731,7 @@ def test_zz_report():
             f"  {entry:<28s} {COUNTS[entry]:>7d}   ok {o['ok']:>6d}  refused {o['refused']:>6d}"
             f"  rejected {o['rejected']:>6d}  type {o['type']:>5d}"
             f"  accepted-invalid {o['accepted-invalid']:>5d}"
-            f"  skipped {o['skipped (hang)']:>4d}  in-library {CALL_TIME[entry]:6.2f} s"
+            f"  in-library {CALL_TIME[entry]:6.2f} s"
         )
     lines.append("seconds per test: " + ", ".join(f"{k} {v:.1f}" for k, v in TIMES.items()))
     if COLLECT:
@@ -1668,17 +1748,7 @@ def test_zz_report():
 # Faults these tests found that are not fixed yet (issue 5 is still open). Each test stays
 # here and must keep failing until its fault is fixed: strict, so that a fix that makes it
 # pass also removes it from this list.
-OPEN_FAULTS = {
-    "test_c2d": "extreme-but-finite matrices: the first error named is not always the bad argument",
-    "test_linearize": "Jacobians overflow at extreme finite states: 'invalid A[1, 0] = inf'",
-    "test_lqr_dlqr": "with several bad arguments the error names another one; tiny weights",
-    "test_motor": "step_response of extreme constants can leave non-finite samples",
-    "test_simulate_batch": "simulate_batch(x0=None) raises TypeError, not ShapeError",
-    "test_tune_pid": "an overflowing closed loop A - B K is reported as an inner matrix",
-    "test_fault_linearize_accepts_non_equilibrium_when_the_tolerance_overflows": "fault 9",
-    "test_fault_poles_fail_on_a_badly_scaled_linearization": "fault 11: nalgebra QR",
-    "test_fault_riccati_loses_accuracy_with_tiny_weights": "fault 12: underflowing weights",
-}
+OPEN_FAULTS: dict = {}
 for _name, _why in OPEN_FAULTS.items():
     globals()[_name] = pytest.mark.xfail(strict=True, reason=f"open fault: {_why}")(
         globals()[_name]
