@@ -155,6 +155,43 @@ def test_a_batch_equals_its_runs_one_by_one_bit_for_bit(threads):
     _assert_one_by_one(res, _batch_runs())
 
 
+_ISAS = ("sse2", "avx2", "avx512")
+_AVAILABLE = _ISAS[: _ISAS.index(dip.simd_isa()) + 1]
+
+
+@pytest.mark.parametrize("simd", ["off", *_AVAILABLE])
+def test_every_vector_path_equals_the_runs_one_by_one(simd):
+    """Lock-step groups on each instruction set this CPU has, and one run at a time: the
+    same bits as dip.simulate, with a run that falls and one that overflows (a huge gain)."""
+    batch = {**BATCH, "x0": X0[:, None, :], "control_dt": [1e-3, 2e-3]}
+    res = dip.simulate_batch(**batch, simd=simd, threads=2, progress=False)
+    runs = []
+    for x0 in X0:
+        for c in batch["control_dt"]:
+            kw = {k: v for k, v in BATCH.items() if k not in ("model", "x0", "control_dt")}
+            runs.append((ROD, x0, {**kw, "control_dt": c}))
+    _assert_one_by_one(res, runs)
+    K = np.stack([_lqr(ROD), 1e150 * _lqr(ROD)])
+    wild = dip.simulate_batch(ROD, X0[:, None, :], 0.5, 1e-3, K=K, simd=simd, progress=False)
+    assert {"completed", "non_finite"} <= set(wild.status_names().ravel())
+    for i, x0 in enumerate(X0):
+        for j in range(2):
+            tr = dip.simulate(ROD, x0, 0.5, 1e-3, K=K[j])
+            assert tr.status == wild.status_names()[i, j]
+            assert np.array_equal(wild.x_final[i, j], tr.x_final)
+
+
+def test_simd_names_are_checked():
+    with pytest.raises(dip.InvalidParameterError, match="simd"):
+        dip.simulate_batch(ROD, [0.1, 0, 0, 0], 0.01, 1e-3, simd="avx9")
+    with pytest.raises(dip.InvalidParameterError, match="simd"):
+        dip.simulate_batch(ROD, [0.1, 0, 0, 0], 0.01, 1e-3, simd=3)
+    missing = [isa for isa in _ISAS if isa not in _AVAILABLE]
+    for isa in missing:
+        with pytest.raises(dip.InvalidParameterError, match="simd"):
+            dip.simulate_batch(ROD, [0.1, 0, 0, 0], 0.01, 1e-3, simd=isa)
+
+
 def test_motors_gear_and_supply_sweep_equals_runs_one_by_one():
     motor = dip.Motor.maxon_re25_gp32a()
     kw = {"t_end": 0.3, "dt": 1e-4, "control_dt": 1e-3, "input": "joint", "angle_limit": 1.5}

@@ -62,7 +62,7 @@ __all__ = [
     "tune_pid",
 ]
 
-from dip._core import batch_spec, run_batch
+from dip._core import batch_spec, run_batch, simd_isa
 from dip.sweep import (
     HoldingMap,
     RegionOfAttraction,
@@ -88,5 +88,6 @@ __all__ += [
     "plot_region_of_attraction",
     "region_of_attraction",
     "run_batch",
+    "simd_isa",
     "simulate_batch",
 ]

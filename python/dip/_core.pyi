@@ -381,9 +381,13 @@ def batch_spec(**kwargs: object) -> dict[str, object]:
     checked: the arguments of ``dip.simulate_batch`` without its sweep controls (``model``,
     ``x0``, ``t_end``, ``dt``, ``K``, ``control_dt``, ``u_max``, ``angle_limit``, ``x_ref``,
     ``u_ref``, ``log_every``, ``input``, ``pid``, ``motors``, ``i0``, ``q``, ``r``, ``m1``,
-    ``m2``, ``l1``, ``l2``, ``gear``, ``v_max``, ``settle_tol``), plus ``shape`` (the broadcast
+    ``m2``, ``l1``, ``l2``, ``gear``, ``v_max``, ``settle_tol``, ``simd``), plus ``shape`` (the broadcast
     batch shape), ``runs``, ``n_steps`` and ``samples`` (the most a run logs). Batch shapes
     that do not broadcast raise ShapeError naming both arguments."""
+
+def simd_isa() -> str:
+    """The widest vector instruction set of this CPU, which ``simulate_batch(simd="auto")``
+    uses: ``"avx512"``, ``"avx2"`` or ``"sse2"``."""
 
 def run_batch(
     spec: dict[str, object],

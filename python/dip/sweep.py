@@ -424,6 +424,7 @@ def simulate_batch(
     gear: Any = None,
     v_max: Any = None,
     settle_tol: float = 1e-3,
+    simd: str = "auto",
     threads: int | None = None,
     chunk_size: int | None = None,
     progress: Progress = None,
@@ -459,6 +460,12 @@ def simulate_batch(
         Gear ratio and supply limit of both motors per run (need ``motors``).
     settle_tol : float
         The settling threshold of ``settle_time``.
+    simd : str
+        How runs of bare links without PID share vector lanes, eight runs to a vector
+        (the results are the same bits either way): ``"auto"`` the widest instruction set of
+        the CPU (:func:`dip.simd_isa`), ``"avx512"``, ``"avx2"`` or ``"sse2"`` to choose one
+        (an error if the CPU lacks it), ``"off"`` one run at a time. Runs with motors or PID
+        always run one at a time.
     threads : int, optional
         Threads (None: all cores; with an executor, threads per task, default 1).
     chunk_size : int, optional
@@ -508,6 +515,7 @@ def simulate_batch(
         gear=gear,
         v_max=v_max,
         settle_tol=settle_tol,
+        simd=simd,
     )
     return _run(spec, threads, chunk_size, progress, executor)
 

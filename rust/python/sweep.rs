@@ -14,12 +14,14 @@ use super::actuators::{motor_pair, pid_pair};
 use super::convert::*;
 use super::model::PyModel;
 use crate::error::Error;
+use crate::lockstep::Isa;
 use crate::model::{InputKind, Model, State, Vec2};
 use crate::motor::Motor;
 use crate::pid::Pid;
 use crate::sim::SimConfig;
 use crate::sweep::{
-    model_from_params, model_params, shape_text, Batch, BatchSpec, Links, Outcome, RunError, Swept,
+    model_from_params, model_params, shape_text, Batch, BatchSpec, Links, Outcome, RunError, Simd,
+    Swept,
 };
 use nalgebra::Matrix2x4;
 use numpy::{Element, PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
@@ -35,6 +37,7 @@ use std::time::Duration;
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch_spec, m)?)?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(simd_isa, m)?)?;
     Ok(())
 }
 
@@ -67,6 +70,7 @@ const ARGS: &[&str] = &[
     "gear",
     "v_max",
     "settle_tol",
+    "simd",
 ];
 
 /// What `batch_spec` adds.
@@ -74,6 +78,13 @@ const DERIVED: &[&str] = &["version", "shape", "runs", "n_steps", "samples"];
 
 /// How often the calling thread looks for Ctrl-C while the runs go.
 const SIGNAL_POLL: Duration = Duration::from_millis(20);
+
+/// The widest vector instruction set this CPU has, which `simulate_batch(simd="auto")` uses:
+/// `"avx512"`, `"avx2"` or `"sse2"`.
+#[pyfunction]
+fn simd_isa() -> &'static str {
+    Isa::detect().name()
+}
 
 /// The value of `key`, `None` when missing or None.
 fn get<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyAny>>> {
@@ -350,6 +361,16 @@ fn parse_spec(d: &Bound<'_, PyDict>, derived_ok: bool) -> PyResult<BatchSpec> {
     if let Some(t) = get_f64(d, "settle_tol")? {
         spec.settle_tol = t;
     }
+    if let Some(v) = get(d, "simd")? {
+        let name: String = v.extract().map_err(|_| {
+            to_py_err(Error::invalid(
+                "simd",
+                v.repr().map_or_else(|_| "?".to_owned(), |r| r.to_string()),
+                "\"auto\", \"off\", \"sse2\", \"avx2\" or \"avx512\"",
+            ))
+        })?;
+        spec.simd = Simd::parse(&name).map_err(to_py_err)?;
+    }
     spec.log_every = match get(d, "log_every")? {
         None => None,
         Some(v) => match v.extract::<usize>() {
@@ -448,6 +469,14 @@ fn spec_dict<'py>(py: Python<'py>, batch: &Batch) -> PyResult<Bound<'py, PyDict>
     }
     d.set_item("settle_tol", spec.settle_tol)?;
     d.set_item("log_every", spec.log_every)?;
+    d.set_item(
+        "simd",
+        match spec.simd {
+            Simd::Auto => "auto",
+            Simd::Off => "off",
+            Simd::Isa(isa) => isa.name(),
+        },
+    )?;
     Ok(d)
 }
 
