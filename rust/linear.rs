@@ -115,7 +115,7 @@ pub(crate) fn balance(m: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
 /// Eigenvalues of a square matrix sorted by (real, imaginary) part, so results compare run
 /// to run; `None` if the QR iteration fails or gives non-finite values.
 ///
-/// The matrix is balanced first ([`balance`]), as LAPACK's `dgeev` and so numpy's `eigvals`
+/// The matrix is balanced first (`balance`), as LAPACK's `dgeev` and so numpy's `eigvals`
 /// do: a linearization with coefficients many decades apart otherwise stalls nalgebra's
 /// QR iteration (its deflation test compares subdiagonal entries with `eps` times a norm
 /// that the largest entries dominate).

@@ -7,7 +7,7 @@
 //! group's runs differ in their links, initial state, gain, reference input and weights.
 //! The batch ([`crate::sweep`]) sends every other run through the one-run simulator.
 //!
-//! Each lane does the operations `sweep::run_plant` does for its run, in the same order,
+//! Each lane does the operations `Simulator::advance_observed` does for its run, in the same order,
 //! through the same generic formulas ([`crate::model::accel`],
 //! [`crate::control::state_feedback`], [`crate::fastmath::sin_cos_lanes`]), so its summaries
 //! have the bits of the run done alone, on every instruction set (tested).
@@ -365,7 +365,7 @@ impl<const L: usize> Group<L> {
         }
     }
 
-    /// `sweep::run_plant` for every lane.
+    /// `Simulator::advance_observed` with the batch's observer, for every lane.
     #[inline(always)]
     fn run(mut self, s: &Schedule, stop: &AtomicBool) -> Vec<Option<Outcome>> {
         let mut step = 0usize;

@@ -164,6 +164,26 @@ impl Trajectory {
     }
 }
 
+/// What a caller watches of a run, step by step ([`Simulator::advance_observed`]): every
+/// sample, and which of them began a step that was taken.
+pub trait Observer<const N: usize> {
+    /// The sample at `step`: the state, the input the controller delivered (in the run's
+    /// input kind), the held plant command and the joint torques acting. Called once for
+    /// every step the run reaches, the last one included.
+    fn sample(&mut self, step: usize, x: &SVector<f64, N>, u: &Vec2, cmd: &Vec2, tau: &Vec2);
+
+    /// The step that began at the latest sample was taken (its end state is finite).
+    fn stepped(&mut self);
+}
+
+/// Watches nothing.
+impl<const N: usize> Observer<N> for () {
+    #[inline(always)]
+    fn sample(&mut self, _: usize, _: &SVector<f64, N>, _: &Vec2, _: &Vec2, _: &Vec2) {}
+    #[inline(always)]
+    fn stepped(&mut self) {}
+}
+
 /// A run in progress on plant `P` with `N` states: validated configuration, current state,
 /// controller, preallocated log.
 #[derive(Debug, Clone)]
@@ -179,6 +199,8 @@ pub struct Simulator<const N: usize, P: Plant<N>> {
     // division per step is a noticeable share of a ~50 ns step).
     next_control: usize,
     next_log: usize,
+    /// The latest step an observer was shown (`usize::MAX`: none).
+    observed: usize,
     step: usize,
     x: SVector<f64, N>,
     cmd: Vec2,
@@ -338,6 +360,7 @@ impl<const N: usize, P: Plant<N>> Simulator<N, P> {
             log_every: cfg.log_every,
             next_control: 0,
             next_log: 0,
+            observed: usize::MAX,
             step: 0,
             x: x0,
             cmd: Vec2::zeros(),
@@ -383,7 +406,17 @@ impl<const N: usize, P: Plant<N>> Simulator<N, P> {
         }
     }
 
-    fn finish(&mut self, status: Status) {
+    #[inline(always)]
+    fn observe<O: Observer<N>>(&mut self, obs: &mut O) {
+        let tau = self.plant.joint_torques(&self.x, &self.cmd);
+        obs.sample(self.step, &self.x, &self.u, &self.cmd, &tau);
+        self.observed = self.step;
+    }
+
+    fn finish<O: Observer<N>>(&mut self, status: Status, obs: &mut O) {
+        if self.observed != self.step {
+            self.observe(obs);
+        }
         let logged_last = self.log.t.last() == Some(&(self.step as f64 * self.dt));
         if !logged_last {
             self.record();
@@ -396,6 +429,13 @@ impl<const N: usize, P: Plant<N>> Simulator<N, P> {
 
     /// Advances at most `max_steps` plant steps; returns whether the run has ended.
     pub fn advance(&mut self, max_steps: usize) -> bool {
+        self.advance_observed(max_steps, &mut ())
+    }
+
+    /// [`Simulator::advance`], showing `obs` every sample (whatever `log_every` keeps) and
+    /// every step taken: what a batch summarises a run from.
+    #[inline(always)]
+    pub fn advance_observed<O: Observer<N>>(&mut self, max_steps: usize, obs: &mut O) -> bool {
         if self.done {
             return true;
         }
@@ -406,6 +446,7 @@ impl<const N: usize, P: Plant<N>> Simulator<N, P> {
                 self.control();
                 self.next_control += self.control_every;
             }
+            self.observe(obs);
             if self.step == self.next_log {
                 self.record();
                 self.next_log = self.next_log.saturating_add(self.log_every);
@@ -421,9 +462,10 @@ impl<const N: usize, P: Plant<N>> Simulator<N, P> {
             );
             if !next.iter().all(|v| v.is_finite()) {
                 let t = self.step as f64 * self.dt;
-                self.finish(Status::NonFinite { t });
+                self.finish(Status::NonFinite { t }, obs);
                 return true;
             }
+            obs.stepped();
             self.x = next;
             self.step += 1;
             if self.x[0].abs() > self.angle_limit || self.x[2].abs() > self.angle_limit {
@@ -436,7 +478,7 @@ impl<const N: usize, P: Plant<N>> Simulator<N, P> {
                     self.control();
                 }
                 let t = self.step as f64 * self.dt;
-                self.finish(Status::AngleLimit { t, joint });
+                self.finish(Status::AngleLimit { t, joint }, obs);
                 return true;
             }
         }
@@ -444,7 +486,7 @@ impl<const N: usize, P: Plant<N>> Simulator<N, P> {
             if self.step == self.next_control {
                 self.control();
             }
-            self.finish(Status::Completed);
+            self.finish(Status::Completed, obs);
             return true;
         }
         false
@@ -454,7 +496,7 @@ impl<const N: usize, P: Plant<N>> Simulator<N, P> {
     pub fn interrupt(&mut self) {
         if !self.done {
             let t = self.step as f64 * self.dt;
-            self.finish(Status::Interrupted { t });
+            self.finish(Status::Interrupted { t }, &mut ());
         }
     }
 
@@ -510,6 +552,22 @@ impl Run {
         match cfg.motors {
             None => Ok(Run::Rigid(Simulator::new(model, x0, cfg)?)),
             Some(m) => Ok(Run::Motors(Simulator::with_motors(model, m, x0, cfg)?)),
+        }
+    }
+
+    /// The controller, with its PID state.
+    pub fn controller(&self) -> &Controller {
+        match self {
+            Run::Rigid(s) => s.controller(),
+            Run::Motors(s) => s.controller(),
+        }
+    }
+
+    /// Total plant steps of the run.
+    pub fn n_steps(&self) -> usize {
+        match self {
+            Run::Rigid(s) => s.n_steps(),
+            Run::Motors(s) => s.n_steps(),
         }
     }
 

@@ -10,13 +10,14 @@
 //!
 //! # Same numbers as one by one
 //! Each run is the run [`crate::sim::simulate`] does with the same model, initial state and
-//! [`SimConfig`]: the configuration is validated by [`Run::new`] and the controller is taken
-//! from it, and [`run_plant`] follows `Simulator::advance` operation for operation (the same
-//! controller update, RK4 step and stop tests in the same order), observing every plant step
-//! instead of logging it. A designed `K` is `lqr(A, B, diag(q), diag(r))` on
-//! `linearize(links, x_ref)` (with the motors folded in when there are motors). So every
-//! number is bit for bit what a one-by-one run gives, whatever the number of threads: a run
-//! is sequential and independent of the others; rayon only decides which thread runs it.
+//! [`SimConfig`]: a run that needs the one-run simulator is run by it
+//! ([`crate::sim::Simulator::advance_observed`], which shows the summaries every sample), and
+//! runs of bare links without PID go eight to a vector through [`crate::lockstep`], whose
+//! lanes do the simulator's operations through the same generic formulas. A designed `K` is
+//! `lqr(A, B, diag(q), diag(r))` on `linearize(links, x_ref)` (with the motors folded in when
+//! there are motors). So every number is bit for bit what a one-by-one run gives, whatever
+//! the number of threads or the instruction set: a run is independent of the others and
+//! rayon only decides which thread runs it.
 //!
 //! # Summaries
 //! Over the samples at every plant step `k = 0..=steps` (what `simulate` logs with
@@ -34,13 +35,11 @@
 
 use crate::control::Controller;
 use crate::error::{Error, Result};
-use crate::integrate::rk4_step;
 use crate::linearize::linearize;
 use crate::lockstep::{run_group, Isa, LaneRun, Schedule};
 use crate::lqr::lqr;
 use crate::model::{InputKind, Model, State, Vec2};
 use crate::motor::Motor;
-use crate::plant::{mechanical, MotorPlant, Plant, RigidPlant};
 use crate::sim::{Run, SimConfig, Status};
 use nalgebra::{DMatrix, DVector, Matrix2x4, SVector};
 use rayon::prelude::*;
@@ -382,9 +381,10 @@ struct Lookups {
 }
 
 /// What one thread runs at a time.
-enum Work<'p> {
-    One(&'p Plan),
-    Group(Isa, Vec<&'p Plan>),
+enum Work {
+    // Boxed: a plan holds a whole simulator.
+    One(Box<Plan>),
+    Group(Isa, Vec<Plan>),
 }
 
 /// What a designed gain depends on: offsets into links, gear, q, r.
@@ -395,10 +395,20 @@ struct Plan {
     model: Model,
     x0: State,
     cfg: SimConfig,
-    controller: Controller,
-    n_steps: usize,
+    /// The run, ready to go (logging as the batch asks).
+    sim: Run,
     q: [f64; 4],
     r: [f64; 2],
+}
+
+impl Plan {
+    fn controller(&self) -> &Controller {
+        self.sim.controller()
+    }
+
+    fn control_every(&self) -> usize {
+        (self.controller().ts / self.cfg.dt).round() as usize
+    }
 }
 
 impl Batch {
@@ -677,18 +687,14 @@ impl Batch {
                 (Some(k), Some(l)) => k.values[l.offset(&index)],
                 _ => designs[&self.design_key(&index)],
             });
-            cfg.log_every = usize::MAX;
+            // usize::MAX: the simulator keeps only its first and last samples.
+            cfg.log_every = self.spec.log_every.unwrap_or(usize::MAX);
             let sim = Run::new(&model, &x0, &cfg)?;
-            let (controller, n_steps) = match &sim {
-                Run::Rigid(s) => (*s.controller(), s.n_steps()),
-                Run::Motors(s) => (*s.controller(), s.n_steps()),
-            };
             Ok(Plan {
                 model,
                 x0,
                 cfg,
-                controller,
-                n_steps,
+                sim,
                 q: self.spec.q.values[lk.q.offset(&index)],
                 r: self.spec.r.values[lk.r.offset(&index)],
             })
@@ -732,12 +738,12 @@ impl Batch {
             let plans = plans
                 .into_iter()
                 .collect::<std::result::Result<Vec<_>, _>>()?;
-            let work = self.work_items(&plans);
+            let work = self.work_items(plans);
             let done: Vec<Vec<Option<Outcome>>> = work
                 .into_par_iter()
                 .with_max_len(1)
                 .map(|w| match w {
-                    Work::One(p) => vec![self.execute(p, stop)],
+                    Work::One(p) => vec![self.execute(*p, stop)],
                     Work::Group(isa, ps) => self.execute_group(isa, &ps, stop),
                 })
                 .collect();
@@ -768,20 +774,19 @@ impl Batch {
     /// The plans cut into what one thread runs at a time: lock-step groups of consecutive
     /// runs that can share lanes (bare links, no PID, the same controller period), and
     /// single runs, in run order.
-    fn work_items<'p>(&self, plans: &'p [Plan]) -> Vec<Work<'p>> {
+    fn work_items(&self, plans: Vec<Plan>) -> Vec<Work> {
         let Some(isa) = self.isa else {
-            return plans.iter().map(Work::One).collect();
+            return plans.into_iter().map(|p| Work::One(Box::new(p))).collect();
         };
-        let control_every = |p: &Plan| (p.controller.ts / p.cfg.dt).round() as usize;
         let mut work = Vec::new();
         for p in plans {
             if p.cfg.motors.is_some() || p.cfg.pid.is_some() {
-                work.push(Work::One(p));
+                work.push(Work::One(Box::new(p)));
                 continue;
             }
             match work.last_mut() {
                 Some(Work::Group(_, g))
-                    if g.len() < isa.lanes() && control_every(g[0]) == control_every(p) =>
+                    if g.len() < isa.lanes() && g[0].control_every() == p.control_every() =>
                 {
                     g.push(p)
                 }
@@ -791,11 +796,11 @@ impl Batch {
         work
     }
 
-    fn execute_group(&self, isa: Isa, plans: &[&Plan], stop: &AtomicBool) -> Vec<Option<Outcome>> {
-        let (p, c) = (plans[0], &plans[0].controller);
+    fn execute_group(&self, isa: Isa, plans: &[Plan], stop: &AtomicBool) -> Vec<Option<Outcome>> {
+        let (p, c) = (&plans[0], plans[0].controller());
         let schedule = Schedule {
-            n_steps: p.n_steps,
-            control_every: (c.ts / p.cfg.dt).round() as usize,
+            n_steps: p.sim.n_steps(),
+            control_every: p.control_every(),
             dt: p.cfg.dt,
             angle_limit: p.cfg.angle_limit.unwrap_or(f64::INFINITY),
             x_ref: c.x_ref,
@@ -811,7 +816,7 @@ impl Batch {
                 model: p.model,
                 x0: p.x0,
                 k: p.cfg.k.expect("every batch run has a gain"),
-                u_ref: p.controller.u_ref,
+                u_ref: p.controller().u_ref,
                 q: p.q,
                 r: p.r,
             })
@@ -819,48 +824,33 @@ impl Batch {
         run_group(isa, &schedule, &runs, stop)
     }
 
-    fn execute(&self, p: &Plan, stop: &AtomicBool) -> Option<Outcome> {
-        let cfg = &p.cfg;
-        let stepping = Stepping {
-            n_steps: p.n_steps,
-            control_every: (p.controller.ts / cfg.dt).round() as usize,
-            dt: cfg.dt,
-            angle_limit: cfg.angle_limit.unwrap_or(f64::INFINITY),
-        };
-        let mut obs = Observer::new(
-            p.controller.x_ref,
-            p.controller.u_ref,
-            p.q,
-            p.r,
-            self.spec.settle_tol,
-            self.spec.log_every,
-            self.samples(),
-        );
-        let end = match cfg.motors {
-            None => run_plant(
-                RigidPlant { model: p.model },
-                p.x0,
-                p.controller,
-                &stepping,
-                &mut obs,
-                stop,
-            ),
-            Some(m) => {
-                let plant = MotorPlant::new(&p.model, m).expect("validated by Run::new");
-                let x = SVector::<f64, 6>::from([
-                    p.x0[0], p.x0[1], p.x0[2], p.x0[3], cfg.i0[0], cfg.i0[1],
-                ]);
-                run_plant(plant, x, p.controller, &stepping, &mut obs, stop)
+    /// One run on the one-run simulator, summarised as it goes; `None` if `stop` was set
+    /// before it ended.
+    fn execute(&self, p: Plan, stop: &AtomicBool) -> Option<Outcome> {
+        let c = p.controller();
+        let mut obs = Observer::new(c.x_ref, c.u_ref, p.q, p.r, self.spec.settle_tol);
+        let mut sim = p.sim;
+        loop {
+            if stop.load(Ordering::Relaxed) {
+                return None;
             }
-        }?;
-        let (status, steps, x_final) = end;
-        let settled = status == Status::Completed && obs.inside;
+            let done = match &mut sim {
+                Run::Rigid(s) => s.advance_observed(STOP_CHECK_STEPS, &mut obs),
+                Run::Motors(s) => s.advance_observed(STOP_CHECK_STEPS, &mut obs),
+            };
+            if done {
+                break;
+            }
+        }
+        let tr = sim.into_trajectory();
+        let dt = p.cfg.dt;
+        let settled = tr.status == Status::Completed && obs.inside;
         Some(Outcome {
-            status,
-            steps,
-            x_final,
+            status: tr.status,
+            steps: tr.steps,
+            x_final: tr.x_final,
             settle_time: if settled {
-                obs.last_outside.map_or(0, |k| k + 1) as f64 * cfg.dt
+                obs.last_outside.map_or(0, |k| k + 1) as f64 * dt
             } else {
                 f64::NAN
             },
@@ -868,9 +858,13 @@ impl Batch {
             peak_torque: obs.peak_torque,
             peak_voltage: obs.peak_voltage,
             peak_current: obs.peak_current,
-            cost: obs.cost * cfg.dt,
-            k: cfg.k.expect("every batch run has a gain"),
-            log: obs.log,
+            cost: obs.cost * dt,
+            k: p.cfg.k.expect("every batch run has a gain"),
+            log: self.spec.log_every.map(|_| Log {
+                t: tr.t,
+                x: tr.x,
+                u: tr.u,
+            }),
         })
     }
 }
@@ -993,15 +987,7 @@ pub fn thread_pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
     Ok(pool)
 }
 
-/// The step counts of a run.
-struct Stepping {
-    n_steps: usize,
-    control_every: usize,
-    dt: f64,
-    angle_limit: f64,
-}
-
-/// Summaries accumulated over the samples of one run, and the optional decimated log.
+/// Summaries accumulated over the samples of one run.
 struct Observer {
     x_ref: State,
     u_ref: Vec2,
@@ -1014,24 +1000,16 @@ struct Observer {
     peak_current: [f64; 2],
     /// `Σ` of the cost terms of the completed steps (times `dt` at the end).
     cost: f64,
+    /// The cost term of the latest sample, counted once its step is taken.
+    term: f64,
     /// The last sample outside the settling ball.
     last_outside: Option<usize>,
     /// Whether the latest sample is inside it.
     inside: bool,
-    log_every: usize,
-    log: Option<Log>,
 }
 
 impl Observer {
-    fn new(
-        x_ref: State,
-        u_ref: Vec2,
-        q: [f64; 4],
-        r: [f64; 2],
-        tol: f64,
-        log_every: Option<usize>,
-        samples: usize,
-    ) -> Self {
+    fn new(x_ref: State, u_ref: Vec2, q: [f64; 4], r: [f64; 2], tol: f64) -> Self {
         Observer {
             x_ref,
             u_ref,
@@ -1043,27 +1021,16 @@ impl Observer {
             peak_voltage: [f64::NAN; 2],
             peak_current: [f64::NAN; 2],
             cost: 0.0,
+            term: 0.0,
             last_outside: None,
             inside: false,
-            log_every: log_every.unwrap_or(0),
-            log: log_every.map(|_| Log {
-                t: Vec::with_capacity(samples),
-                x: Vec::with_capacity(4 * samples),
-                u: Vec::with_capacity(2 * samples),
-            }),
         }
     }
+}
 
-    /// Takes the sample at `step` into the peaks and the settling test; returns its cost term.
+impl<const N: usize> crate::sim::Observer<N> for Observer {
     #[inline(always)]
-    fn observe<const N: usize>(
-        &mut self,
-        step: usize,
-        x: &SVector<f64, N>,
-        u: &Vec2,
-        tau: &Vec2,
-        cmd: &Vec2,
-    ) -> f64 {
+    fn sample(&mut self, step: usize, x: &SVector<f64, N>, u: &Vec2, cmd: &Vec2, tau: &Vec2) {
         self.peak_angle[0] = self.peak_angle[0].max(x[0].abs());
         self.peak_angle[1] = self.peak_angle[1].max(x[2].abs());
         self.peak_torque[0] = self.peak_torque[0].max(tau[0].abs());
@@ -1088,106 +1055,18 @@ impl Observer {
         }
         let v = [u[0] - self.u_ref[0], u[1] - self.u_ref[1]];
         let (q, r) = (&self.q, &self.r);
-        q[0] * e[0] * e[0]
+        self.term = q[0] * e[0] * e[0]
             + q[1] * e[1] * e[1]
             + q[2] * e[2] * e[2]
             + q[3] * e[3] * e[3]
             + r[0] * v[0] * v[0]
-            + r[1] * v[1] * v[1]
+            + r[1] * v[1] * v[1];
     }
 
-    fn record<const N: usize>(&mut self, step: usize, dt: f64, x: &SVector<f64, N>, u: &Vec2) {
-        if let Some(log) = &mut self.log {
-            log.t.push(step as f64 * dt);
-            log.x.extend_from_slice(&x.as_slice()[..4]);
-            log.u.extend_from_slice(u.as_slice());
-        }
+    #[inline(always)]
+    fn stepped(&mut self) {
+        self.cost += self.term;
     }
-}
-
-/// The closed loop of one run, as `Simulator::advance` steps it (see `sim.rs`: control,
-/// sample, RK4, non-finite test, angle test; the final sample at the stop), feeding every
-/// sample to `obs`. `None` if `stop` was set before the run ended.
-fn run_plant<const N: usize, P: Plant<N>>(
-    plant: P,
-    x0: SVector<f64, N>,
-    mut controller: Controller,
-    s: &Stepping,
-    obs: &mut Observer,
-    stop: &AtomicBool,
-) -> Option<(Status, usize, State)> {
-    let mut x = x0;
-    let mut cmd = Vec2::zeros();
-    let mut u = controller.u_ref;
-    let mut step = 0usize;
-    // The next control and log instants, counted down as the simulator does (no integer
-    // division per step).
-    let mut next_control = 0usize;
-    let mut next_log = if obs.log.is_some() { 0 } else { usize::MAX };
-    while step < s.n_steps {
-        if step % STOP_CHECK_STEPS == 0 && stop.load(Ordering::Relaxed) {
-            return None;
-        }
-        if step == next_control {
-            (cmd, u) = controller.update(&plant, &x);
-            next_control += s.control_every;
-        }
-        let tau = plant.joint_torques(&x, &cmd);
-        let term = obs.observe(step, &x, &u, &tau, &cmd);
-        let logged = step == next_log;
-        if logged {
-            obs.record(step, s.dt, &x, &u);
-            next_log = next_log.saturating_add(obs.log_every);
-        }
-        let next = rk4_step(
-            #[inline(always)]
-            |y| plant.deriv(y, &cmd),
-            &x,
-            s.dt,
-        );
-        if !next.iter().all(|v| v.is_finite()) {
-            // The run ends at this (already observed) sample; log it if it was not.
-            if !logged {
-                obs.record(step, s.dt, &x, &u);
-            }
-            let t = step as f64 * s.dt;
-            return Some((Status::NonFinite { t }, step, mechanical(&x)));
-        }
-        obs.cost += term;
-        x = next;
-        step += 1;
-        if x[0].abs() > s.angle_limit || x[2].abs() > s.angle_limit {
-            let joint = if x[0].abs() > s.angle_limit { 1 } else { 2 };
-            if step == next_control {
-                (cmd, u) = controller.update(&plant, &x);
-            }
-            final_sample(&plant, obs, step, s.dt, &x, &u, &cmd);
-            let t = step as f64 * s.dt;
-            return Some((Status::AngleLimit { t, joint }, step, mechanical(&x)));
-        }
-    }
-    if step == next_control {
-        (cmd, u) = controller.update(&plant, &x);
-    }
-    final_sample(&plant, obs, step, s.dt, &x, &u, &cmd);
-    Some((Status::Completed, step, mechanical(&x)))
-}
-
-/// The sample at the step where a run stops (never observed before): into the summaries
-/// (not the cost: no step follows it) and the log.
-#[inline(always)]
-fn final_sample<const N: usize, P: Plant<N>>(
-    plant: &P,
-    obs: &mut Observer,
-    step: usize,
-    dt: f64,
-    x: &SVector<f64, N>,
-    u: &Vec2,
-    cmd: &Vec2,
-) {
-    let tau = plant.joint_torques(x, cmd);
-    obs.observe(step, x, u, &tau, cmd);
-    obs.record(step, dt, x, u);
 }
 
 #[cfg(test)]
