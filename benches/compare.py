@@ -8,7 +8,7 @@ angles vary by up to +-5 %.
 
 Implementations:
   dip.simulate            one run (log_every large: logging is not measured)
-  dip batch               dip.simulate_batch (Rust threads) if it exists, else a Python loop
+  dip batch               dip.simulate_batch on all cores: vector lanes, and one run at a time
   NumPy step loop         plain Python, a numpy array per state, np.linalg.solve per stage
   NumPy batch             the same arithmetic vectorised over runs, arrays of shape (runs,)
   SciPy solve_ivp         RK45, rtol 1e-10, atol 1e-12, u = -K x inside the right-hand side
@@ -93,27 +93,19 @@ def dip_single(K: np.ndarray, t_end: float) -> np.ndarray:
     return np.asarray(traj.x_final)
 
 
-def dip_batch_fn(K: np.ndarray, x0s: np.ndarray, t_end: float) -> tuple[str, Callable]:
-    batch = getattr(dip, "simulate_batch", None)
-    if batch is None and callable(getattr(dip, "sweep", None)):
-        batch = dip.sweep
-    if batch is not None:
+def dip_batch_fns(K: np.ndarray, x0s: np.ndarray, t_end: float) -> list[tuple[str, Callable]]:
+    """dip.simulate_batch on all cores: lock-step vector lanes (the CPU's widest instruction
+    set), and one run at a time (``simd="off"``)."""
+    threads = os.cpu_count()
+    fns = []
+    for simd, label in [("auto", f"{dip.simd_isa()} lanes"), ("off", "one run at a time")]:
 
-        def run() -> np.ndarray:
-            res = batch(None, x0s, t_end, DT, K=K, progress=False)
+        def run(simd: str = simd) -> np.ndarray:
+            res = dip.simulate_batch(None, x0s, t_end, DT, K=K, simd=simd, progress=False)
             return np.asarray(res.x_final)
 
-        threads = os.cpu_count()
-        return f"dip {batch.__name__} ({threads} threads)", run
-
-    model = dip.Model.uniform_rods()
-
-    def loop() -> np.ndarray:
-        return np.array(
-            [dip.simulate(model, x, t_end, DT, K=K, log_every=10**9).x_final for x in x0s]
-        )
-
-    return "dip.simulate in a Python loop (no dip batch API yet)", loop
+        fns.append((f"dip.simulate_batch, {label} ({threads} threads)", run))
+    return fns
 
 
 # ---------------------------------------------------------------------------- NumPy
@@ -345,9 +337,12 @@ def main() -> int:
     t, ref = median_time(lambda: dip_single(K, t_end), reps=10)
     dip_ns = add("dip.simulate", t, n1, f"1 run x {n1} steps", "reference")
 
-    name, fn = dip_batch_fn(K, x0s, t_end)
+    (name, fn), (name_off, fn_off) = dip_batch_fns(K, x0s, t_end)
     t, ref_batch = median_time(fn)
     add(name, t, runs * n1, f"{runs} runs x {n1} steps", "reference")
+    t, x = median_time(fn_off)
+    same = "bit for bit" if np.array_equal(x, ref_batch) else "DIFFERENT BITS"
+    add(name_off, t, runs * n1, f"{runs} runs x {n1} steps", same)
 
     nl = round(t_loop / DT)
     ref_loop = dip_single(K, t_loop)
@@ -407,7 +402,7 @@ def main() -> int:
         "ns/step: per plant step of 1e-4 s (per run-step for batches, per 1e-4 s simulated for "
         "the adaptive solvers); x dip: ratio to dip.simulate's ns/step."
     )
-    failed = [r[0] for r in rows if r[3].startswith("FAIL")]
+    failed = [r[0] for r in rows if r[3].startswith(("FAIL", "DIFFERENT"))]
     if failed:
         print("DISAGREE:", ", ".join(failed))
         return 1

@@ -454,3 +454,58 @@ def test_cli_sweep_roa_writes_the_map_and_refuses_to_overwrite(tmp_path):
     assert (out / "roa.csv").read_text().startswith("a1,a2,recovered")
     usage = _cli("roa", "--points", "0", cwd=tmp_path)
     assert usage.returncode == 2 and "usage" in usage.stderr
+
+
+# ------------------------------------------------------------------ lanes vs one at a time
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402 (the property tests at the end)
+from hypothesis import strategies as st  # noqa: E402
+
+_finite = {"allow_nan": False, "allow_infinity": False}
+
+
+@st.composite
+def _lane_batches(draw):
+    """Small random batches of bare-link LQR runs: 1 to 19 runs (groups left part full),
+    random rods, starts from upright to falling, gains from tame to overflowing, with and
+    without saturation, angle limit, joint input, a slower controller and a log."""
+    n = draw(st.integers(1, 19))
+    dt = draw(st.sampled_from([1e-3, 5e-4, 2e-3]))
+    lengths = st.floats(0.2, 2.0, **_finite)
+    masses = st.floats(0.1, 3.0, **_finite)
+    m1 = np.array(draw(st.lists(masses, min_size=n, max_size=n)))
+    l1 = np.array(draw(st.lists(lengths, min_size=n, max_size=n)))
+    angle = st.floats(-1.6, 1.6, **_finite)
+    rate = st.floats(-4.0, 4.0, **_finite)
+    x0 = np.array(draw(st.lists(st.tuples(angle, rate, angle, rate), min_size=n, max_size=n)))
+    scale = draw(st.sampled_from([1.0, 0.3, 5.0, 1e150]))
+    kw = {
+        "t_end": draw(st.integers(0, 400)) * dt,
+        "dt": dt,
+        "control_dt": draw(st.integers(1, 3)) * dt,
+        "u_max": draw(st.sampled_from([None, 2.0, [5.0, 0.5], [np.inf, 1.0]])),
+        "angle_limit": draw(st.sampled_from([None, 0.8, 1.5])),
+        "input": draw(st.sampled_from(["generalized", "joint"])),
+        "log_every": draw(st.sampled_from([None, 1, 7, 50])),
+        "x_ref": draw(st.sampled_from([None, [0.05, 0.0, -0.03, 0.0]])),
+    }
+    return m1, l1, x0, scale, kw
+
+
+@settings(max_examples=300, deadline=None, database=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])  # fmt: skip
+@given(_lane_batches())
+def test_lane_paths_equal_one_run_at_a_time_on_random_batches(case):
+    m1, l1, x0, scale, kw = case
+    models = [dip.Model.uniform_rods(m, 0.5, l, 0.7) for m, l in zip(m1, l1)]
+    x_ref = np.zeros(4) if kw["x_ref"] is None else np.asarray(kw["x_ref"])
+    K = np.stack([scale * _lqr_at(mo, x_ref, kw["input"]) for mo in models])
+    args = {"model": np.array(models, dtype=object), "x0": x0, "K": K, **kw, "progress": False}
+    ref = dip.simulate_batch(**args, simd="off", threads=1)
+    for simd in _AVAILABLE:
+        _same(dip.simulate_batch(**args, simd=simd, threads=2), ref)
+
+
+def _lqr_at(model, x_ref, input):
+    lin = model.linearize(x_ref, input=input)
+    return dip.lqr(lin.A, lin.B, Q, R)[0]
