@@ -15,6 +15,8 @@ from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import dip
 
@@ -457,9 +459,6 @@ def test_cli_sweep_roa_writes_the_map_and_refuses_to_overwrite(tmp_path):
 
 
 # ------------------------------------------------------------------ lanes vs one at a time
-
-from hypothesis import HealthCheck, given, settings  # noqa: E402 (the property tests at the end)
-from hypothesis import strategies as st  # noqa: E402
 
 _finite = {"allow_nan": False, "allow_infinity": False}
 
