@@ -178,8 +178,13 @@ fn cpu_name() -> String {
 }
 
 /// Best of 5 of `f`, in seconds.
-fn best_of_5(mut f: impl FnMut()) -> f64 {
-    (0..5)
+fn best_of_5(f: impl FnMut()) -> f64 {
+    best_of(5, f)
+}
+
+/// Best of `rounds` of `f`, in seconds.
+fn best_of(rounds: usize, mut f: impl FnMut()) -> f64 {
+    (0..rounds)
         .map(|_| {
             let start = Instant::now();
             f();
@@ -277,13 +282,9 @@ fn batch_benches(c: &mut Criterion) {
 /// ns per run-step of `batch` on `threads` threads, best of 3.
 fn per_run_step(batch: &Batch, threads: usize) -> f64 {
     let steps = (batch.len() * batch.n_steps()) as f64;
-    let best = (0..3)
-        .map(|_| {
-            let start = Instant::now();
-            black_box(batch.run(Some(threads)).unwrap());
-            start.elapsed().as_secs_f64()
-        })
-        .fold(f64::INFINITY, f64::min);
+    let best = best_of(3, || {
+        black_box(batch.run(Some(threads)).unwrap());
+    });
     best / steps * 1e9
 }
 

@@ -417,22 +417,11 @@ impl<const L: usize> Group<L> {
             let ended_on_angle = a1.any_gt(lim) | a2.any_gt(lim);
             if ended_on_angle {
                 let (over1, over2) = (a1.gt(lim), a2.gt(lim));
-                let (cmd, u) = if step == next_control {
-                    self.control(s, &self.x)
-                } else {
-                    (self.cmd, self.u)
-                };
-                let x = self.x;
-                let mut sum = self.sum;
-                self.observe(&mut sum, s.tol2, step, &x, &u, &cmd);
-                for i in 0..self.n {
-                    if self.active[i] && (over1[i] || over2[i]) {
-                        self.record(i, step, s.dt, &x, &u);
-                        let t = step as f64 * s.dt;
-                        let joint = if over1[i] { 1 } else { 2 };
-                        self.finish(i, s, &sum, Status::AngleLimit { t, joint }, step);
-                    }
-                }
+                let t = step as f64 * s.dt;
+                self.end_lanes(s, step, step == next_control, |i| {
+                    let joint = if over1[i] { 1 } else { 2 };
+                    (over1[i] || over2[i]).then_some(Status::AngleLimit { t, joint })
+                });
             }
             if ended_non_finite || ended_on_angle {
                 if !self.active.iter().any(|&a| a) {
@@ -441,7 +430,22 @@ impl<const L: usize> Group<L> {
                 self.park_ended(s);
             }
         }
-        let (cmd, u) = if step == next_control {
+        self.end_lanes(s, step, step == next_control, |_| Some(Status::Completed));
+        self.out
+    }
+
+    /// Ends the active lanes for which `status` says how, at `step`, as the simulator ends a
+    /// run there: the controller updates if it is due, and the sample (never observed before)
+    /// goes into the summaries and the log.
+    #[inline(always)]
+    fn end_lanes(
+        &mut self,
+        s: &Schedule,
+        step: usize,
+        control_due: bool,
+        status: impl Fn(usize) -> Option<Status>,
+    ) {
+        let (cmd, u) = if control_due {
             self.control(s, &self.x)
         } else {
             (self.cmd, self.u)
@@ -450,11 +454,10 @@ impl<const L: usize> Group<L> {
         let mut sum = self.sum;
         self.observe(&mut sum, s.tol2, step, &x, &u, &cmd);
         for i in 0..self.n {
-            if self.active[i] {
+            if let (true, Some(status)) = (self.active[i], status(i)) {
                 self.record(i, step, s.dt, &x, &u);
-                self.finish(i, s, &sum, Status::Completed, step);
+                self.finish(i, s, &sum, status, step);
             }
         }
-        self.out
     }
 }
