@@ -255,17 +255,24 @@ fn summary() {
     );
 }
 
-/// A batch of 10,000 LQR runs of 1 s (1e8 plant steps in all) from slightly different
-/// starts, gains designed per run, on 1 thread and on all cores.
-fn batch_benches(c: &mut Criterion) {
-    const RUNS: usize = 10_000;
+/// Runs in the batch benches.
+const RUNS: usize = 10_000;
+
+/// 10,000 LQR runs of 1 s (1e8 plant steps in all) from slightly different starts, gains
+/// designed per run.
+fn batch_spec() -> BatchSpec {
     let model = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
     let x0: Vec<State> = (0..RUNS)
         .map(|i| State::new(0.1 + 1e-6 * i as f64, 0.0, -0.1, 0.0))
         .collect();
     let mut spec = BatchSpec::new(model, State::from(X0), SimConfig::new(1.0, 1e-4));
     spec.x0 = Swept::new("x0", vec![RUNS], x0).unwrap();
-    let batch = Batch::new(spec).unwrap();
+    spec
+}
+
+/// The batch of [`batch_spec`] on 1 thread and on all cores.
+fn batch_benches(c: &mut Criterion) {
+    let batch = Batch::new(batch_spec()).unwrap();
     let mut group = c.benchmark_group("batch");
     group.sample_size(10);
     group.throughput(Throughput::Elements((RUNS * 10_000) as u64));
@@ -291,13 +298,7 @@ fn per_run_step(batch: &Batch, threads: usize) -> f64 {
 /// The batch of [`batch_benches`] on each instruction set this CPU has, and one run at a
 /// time (`simd = off`), on 1 thread and on all cores.
 fn batch_summary() {
-    const RUNS: usize = 10_000;
-    let model = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
-    let x0: Vec<State> = (0..RUNS)
-        .map(|i| State::new(0.1 + 1e-6 * i as f64, 0.0, -0.1, 0.0))
-        .collect();
-    let mut spec = BatchSpec::new(model, State::from(X0), SimConfig::new(1.0, 1e-4));
-    spec.x0 = Swept::new("x0", vec![RUNS], x0).unwrap();
+    let mut spec = batch_spec();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!(
         "batch of {RUNS} LQR runs of 1 s at dt = 1e-4 (uniform rods), ns per run-step, best of 3:"
