@@ -41,33 +41,43 @@ pub fn rk4_step_limit(eigenvalues: &[Complex<f64>]) -> f64 {
         if lam.re > 0.0 || mag == 0.0 {
             continue;
         }
-        let dir = lam / mag;
-        // The boundary along any direction of the left half-plane lies below |z| = 3:
-        // scan for the first growth, then bisect.
-        let (mut lo, mut hi) = (0.0, 0.0);
-        let mut r = 0.0;
-        while r < 3.2 {
-            r += 0.01;
-            if rk4_amplification2(dir * r) > GROWTH2 {
-                hi = r;
-                break;
-            }
-            lo = r;
-        }
-        if hi == 0.0 {
+        if lam.im == 0.0 {
+            // A decaying real mode (friction, a motor's electrical pole): the closed form.
+            limit = limit.min(RK4_REAL_AXIS_LIMIT / mag);
             continue;
         }
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            if rk4_amplification2(dir * mid) > GROWTH2 {
-                hi = mid;
-            } else {
-                lo = mid;
-            }
-        }
-        limit = limit.min(lo / mag);
+        limit = limit.min(ray_limit(lam / mag) / mag);
     }
     limit
+}
+
+/// Where the ray `r dir` (`|dir| = 1`, `Re dir <= 0`) leaves RK4's stability region: infinite
+/// if it does not before `|z| = 3.2` (the region lies inside `|z| < 3`).
+fn ray_limit(dir: Complex<f64>) -> f64 {
+    // The region is star-shaped about 0 along these rays: scan for the first growth, then
+    // bisect to a relative 2^-45.
+    let (mut lo, mut hi) = (0.0, 0.0);
+    let mut r = 0.0;
+    while r < 3.2 {
+        r += 0.05;
+        if rk4_amplification2(dir * r) > GROWTH2 {
+            hi = r;
+            break;
+        }
+        lo = r;
+    }
+    if hi == 0.0 {
+        return f64::INFINITY;
+    }
+    for _ in 0..45 {
+        let mid = 0.5 * (lo + hi);
+        if rk4_amplification2(dir * mid) > GROWTH2 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    lo
 }
 
 #[cfg(test)]
@@ -98,6 +108,26 @@ mod tests {
         let imag = rk4_step_limit(&[Complex::new(0.0, 10.0)]);
         assert!((imag * 10.0 - 8f64.sqrt()).abs() < 1e-9, "{imag}");
         assert_eq!(rk4_step_limit(&[Complex::new(5.0, 0.0)]), f64::INFINITY);
+    }
+
+    #[test]
+    fn the_coarse_scan_finds_the_boundary_a_fine_scan_finds() {
+        // Along 2,000 rays of the left half-plane, the first growth seen by a 0.001 scan is
+        // where `ray_limit` puts the boundary (so no thin excursion of the region is skipped).
+        for i in 0..2000 {
+            let theta = std::f64::consts::FRAC_PI_2 * (1.0 + i as f64 / 2000.0);
+            let dir = Complex::new(theta.cos(), theta.sin());
+            let fine = (1..3200)
+                .map(|k| k as f64 * 0.001)
+                .find(|&r| rk4_amplification2(dir * r) > GROWTH2)
+                .unwrap_or(f64::INFINITY);
+            let coarse = ray_limit(dir);
+            assert!(
+                (fine - coarse).abs() <= 0.001 + 1e-12
+                    || (fine.is_infinite() && coarse.is_infinite()),
+                "theta {theta}: fine {fine}, coarse {coarse}"
+            );
+        }
     }
 
     #[test]
