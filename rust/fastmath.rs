@@ -35,7 +35,7 @@
 //! into an FMA on its own, whatever the target features). The result is a pure function of
 //! the bits of `x`, identical on every x86-64 CPU and in every lane of a SIMD version that
 //! performs the same operations — so a vectorised batch can equal its runs one by one, bit
-//! for bit. [`sin_cos2`] has the bits of two [`sin_cos`] calls.
+//! for bit. [`sin_cos_lanes`] is that version: each lane has the bits of [`sin_cos`].
 //!
 //! # Speed (the 2-core Xeon of issue 4; baseline x86-64 code, SSE2)
 //! In the closed loop the latency of a sine/cosine pair matters more than its throughput:
@@ -44,12 +44,12 @@
 //! `sincos`), and twice its throughput, over `[-4π, 4π]` as over `[-0.2, 0.2]`
 //! (`cargo bench --bench closed_loop`, group `sin_cos`). Below `2^-27` (a settled pendulum)
 //! it returns `(x, 1)` at once, as glibc does.
-//! [`sin_cos`] is never inlined on purpose: inlined twice into `Model::accel`, its code makes
-//! the simulator's RK4 closure too big for LLVM to inline, and the closure's 32-byte result
-//! then returns through memory (four 8-byte stores read back by 16-byte loads, a failed
-//! store-to-load forwarding per stage): 131 ns per closed-loop step instead of 85.
-//! [`sin_cos2`] is the form to use once the caller's closure is inlined for certain
-//! (`#[inline(always)]` on the closure handed to `rk4_step`): 74 ns per step.
+//! [`sin_cos`] is never inlined on purpose: inlined twice into a caller's RK4 closure, its
+//! code made the closure too big for LLVM to inline, and the closure's 32-byte result then
+//! returned through memory (a failed store-to-load forwarding per stage): 131 ns per
+//! closed-loop step instead of 85. The simulator's hot path instead evaluates both angles
+//! with [`sin_cos_lanes`] on a 2-lane vector, inlined, with one test for both: half the
+//! polynomial instructions, 60 ns per closed-loop step (74 with two scalar pairs).
 
 use crate::lanes::{Lanes, Real};
 
@@ -119,37 +119,9 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
-/// `(sin_cos(a), sin_cos(b))`, the same bits as two calls of [`sin_cos`], for the hot path.
-///
-/// Always inlined, one test for both arguments and no call on the common path: two inlined
-/// single calls would each keep a call into `reduced`, and since SysV x86-64 preserves no
-/// vector register across a call, the first pair's results would live on the stack — a
-/// store and a load in every RK4 stage (in a hand-written RK4 loop: 73 ns per step against
-/// 59 ns with no call site). Its inlined code is large: see the module notes before using it
-/// inside a closure the compiler may then decline to inline.
-///
-/// ```
-/// let (p, q) = dip::fastmath::sin_cos2(0.1, 2.0);
-/// assert_eq!((p, q), (dip::fastmath::sin_cos(0.1), dip::fastmath::sin_cos(2.0)));
-/// ```
-#[inline(always)]
-pub fn sin_cos2(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
-    // `&`, not `&&`: one branch.
-    if (a.abs() <= SMALL) & (b.abs() <= SMALL) {
-        (kernel_sin_cos0(a), kernel_sin_cos0(b))
-    } else {
-        sin_cos2_general(a, b)
-    }
-}
-
-#[inline(never)]
-fn sin_cos2_general(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
-    (sin_cos(a), sin_cos(b))
-}
-
 /// [`sin_cos`] for `|x| > π/4` (and, equally, for any `x`): Cody–Waite reduction, kernels,
 /// quadrant; the standard library outside the fast range. Out of line, so that the
-/// small-angle path stays short where it is inlined ([`sin_cos2`]).
+/// small-angle path of [`sin_cos`] stays short.
 #[inline(never)]
 fn reduced(x: f64) -> (f64, f64) {
     // False for NaN too: NaN and ±∞ go to the standard library, which returns (NaN, NaN).
@@ -201,7 +173,7 @@ fn reduced_in_range<T: Real>(x: T) -> (T, T) {
     let (s, c) = kernel_sin_cos(hi, lo);
     // The quadrant k mod 4 is in the low bits of the rounding sum `t`: swap for odd q, then
     // negate sin for q in {2, 3}, cos for q in {1, 2}.
-    s.zip3(c, t, |s, c, t| {
+    s.per_lane3(c, t, |s, c, t| {
         // Integer selects, no branch: the lane loop vectorises.
         let q = t.to_bits() & 3;
         let odd = 0u64.wrapping_sub(q & 1);
@@ -240,10 +212,11 @@ fn kernel_sin_cos<T: Real>(x: T, y: T) -> (T, T) {
     (s, c)
 }
 
-/// [`kernel_sin_cos`] with no tail (`y = 0`), with its bits: for `|x| <= π/4`,
-/// `(z/2 - 1) y` is a zero and `early = ±0 - v S1` is `-(v S1)` exactly; in the cosine,
-/// `- x y` subtracts a zero from a sum to which the nonzero `zrc` or `1 - z/2` is added next.
-/// Five operations fewer per pair on the hot path (tested against the full kernel).
+/// [`kernel_sin_cos`] with no tail (`y = +0`), with its bits (tested). For `|x| <= π/4`,
+/// `z/2 - 1 < 0`, so `(z/2 - 1) y` is `-0` and `early = -0 - v S1` is `-(v S1)` exactly (also
+/// when `v S1` is a zero). In the cosine, `(1 - (1 - z/2)) - z/2` is never `-0` (it is `+0`
+/// or not zero), so subtracting the zero `x y` leaves it unchanged. Five operations fewer
+/// per pair on the hot path.
 #[inline(always)]
 fn kernel_sin_cos0<T: Real>(x: T) -> (T, T) {
     let k = T::splat;
@@ -517,7 +490,8 @@ mod tests {
             let w = [0.2, 1.0, 4.0, 1e3][i % 4];
             let a = (2.0 * rng.next() - 1.0) * w;
             let b = (2.0 * rng.next() - 1.0) * w;
-            let (p, q) = sin_cos2(a, b);
+            let (s, c) = sin_cos_lanes(Lanes([a, b]));
+            let (p, q) = ((s.0[0], c.0[0]), (s.0[1], c.0[1]));
             let bits = |v: (f64, f64)| (v.0.to_bits(), v.1.to_bits());
             assert_eq!((bits(p), bits(q)), (bits(sin_cos(a)), bits(sin_cos(b))));
             // The small path (k = 0, no reduction) is the full path with k = 0.
@@ -551,8 +525,8 @@ mod tests {
             let bits = |v: (f64, f64)| (v.0.to_bits(), v.1.to_bits());
             assert_eq!(bits(sin_cos(x)), bits(reduced(x)), "{x:e}");
         }
-        let (p, q) = sin_cos2(f64::NAN, 0.5);
-        assert!(p.0.is_nan() && p.1.is_nan() && q == sin_cos(0.5));
+        let (s, c) = sin_cos_lanes(Lanes([f64::NAN, 0.5]));
+        assert!(s.0[0].is_nan() && c.0[0].is_nan() && (s.0[1], c.0[1]) == sin_cos(0.5));
     }
 
     #[test]

@@ -34,7 +34,7 @@ pub trait Real:
     /// `f64::clamp(self, -lim, lim)` lane-wise (NaN stays NaN). `lim >= 0`, not NaN.
     fn clamp_sym(self, lim: Self) -> Self;
     /// `f` applied lane by lane to `(self, b, c)`.
-    fn zip3(self, b: Self, c: Self, f: impl Fn(f64, f64, f64) -> (f64, f64)) -> (Self, Self);
+    fn per_lane3(self, b: Self, c: Self, f: impl Fn(f64, f64, f64) -> (f64, f64)) -> (Self, Self);
 }
 
 impl Real for f64 {
@@ -59,7 +59,7 @@ impl Real for f64 {
         self.clamp(-lim, lim)
     }
     #[inline(always)]
-    fn zip3(self, b: Self, c: Self, f: impl Fn(f64, f64, f64) -> (f64, f64)) -> (Self, Self) {
+    fn per_lane3(self, b: Self, c: Self, f: impl Fn(f64, f64, f64) -> (f64, f64)) -> (Self, Self) {
         f(self, b, c)
     }
 }
@@ -189,7 +189,7 @@ impl<const L: usize> Real for Lanes<L> {
         Lanes::select_lt(lim, x, lim, x)
     }
     #[inline(always)]
-    fn zip3(self, b: Self, c: Self, f: impl Fn(f64, f64, f64) -> (f64, f64)) -> (Self, Self) {
+    fn per_lane3(self, b: Self, c: Self, f: impl Fn(f64, f64, f64) -> (f64, f64)) -> (Self, Self) {
         let (mut x, mut y) = (self.0, b.0);
         for i in 0..L {
             (x[i], y[i]) = f(x[i], b.0[i], c.0[i]);

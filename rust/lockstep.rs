@@ -22,7 +22,7 @@ use crate::fastmath::sin_cos_lanes;
 use crate::lanes::{Lanes, Real};
 use crate::model::{accel, InputKind, Lumped, Model, State, Vec2};
 use crate::sim::Status;
-use crate::sweep::{Log, Outcome};
+use crate::sweep::{cost_term, sq_norm, Log, Outcome};
 use nalgebra::Matrix2x4;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -42,7 +42,7 @@ impl Isa {
     pub fn detect() -> Isa {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
+            if Isa::Avx512.is_available() {
                 return Isa::Avx512;
             }
             if std::arch::is_x86_feature_detected!("avx2") {
@@ -59,7 +59,12 @@ impl Isa {
             #[cfg(target_arch = "x86_64")]
             Isa::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            // Every feature `run_avx512` compiles for (Knights Landing has F without DQ, VL).
+            Isa::Avx512 => {
+                std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx512dq")
+                    && std::arch::is_x86_feature_detected!("avx512vl")
+            }
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
@@ -121,14 +126,23 @@ pub(crate) fn run_group(
     stop: &AtomicBool,
 ) -> Vec<Option<Outcome>> {
     assert!(runs.len() <= isa.lanes() && !runs.is_empty());
+    // Checked here, not only where the batch chose `isa`: this is what makes the calls below
+    // sound (the detection is cached; one load per group).
+    assert!(
+        isa.is_available(),
+        "{} is not available on this CPU",
+        isa.name()
+    );
     match isa {
+        Isa::Sse2 => Group::<4>::new(s, runs).run(s, stop),
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `Batch` picks an `Isa` only if `is_available` says the CPU has it.
+        // SAFETY: the CPU has every feature `run_avx512` enables (`is_available` above).
         Isa::Avx512 => unsafe { run_avx512(s, runs, stop) },
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: as above.
+        // SAFETY: the CPU has AVX2 (`is_available` above).
         Isa::Avx2 => unsafe { run_avx2(s, runs, stop) },
-        _ => Group::<4>::new(s, runs).run(s, stop),
+        #[cfg(not(target_arch = "x86_64"))]
+        _ => unreachable!("only SSE2 is available off x86-64"),
     }
 }
 
@@ -280,8 +294,8 @@ impl<const L: usize> Group<L> {
         [step(0), step(1), step(2), step(3)]
     }
 
-    /// `Observer::observe` for every lane at `step`, under the held `cmd`: returns the cost
-    /// term.
+    /// The batch observer's `sample` for every lane at `step`, under the held `cmd`: returns
+    /// the cost term.
     #[inline(always)]
     fn observe(
         &self,
@@ -299,7 +313,7 @@ impl<const L: usize> Group<L> {
         sum.peak_torque[0] = sum.peak_torque[0].max(tau[0].abs());
         sum.peak_torque[1] = sum.peak_torque[1].max(tau[1].abs());
         let e = sub4(x, &self.x_ref);
-        let n2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3];
+        let n2 = sq_norm(&e);
         sum.n2 = n2;
         sum.outside_until = Lanes::select_lt(
             n2,
@@ -308,16 +322,10 @@ impl<const L: usize> Group<L> {
             Lanes::splat(step as f64 + 1.0),
         );
         let v = [u[0] - self.u_ref[0], u[1] - self.u_ref[1]];
-        let (q, r) = (&self.q, &self.r);
-        q[0] * e[0] * e[0]
-            + q[1] * e[1] * e[1]
-            + q[2] * e[2] * e[2]
-            + q[3] * e[3] * e[3]
-            + r[0] * v[0] * v[0]
-            + r[1] * v[1] * v[1]
+        cost_term(&self.q, &self.r, &e, &v)
     }
 
-    /// `Observer::record` for lane `i`.
+    /// `Simulator::record`'s `t`, `x`, `u` for lane `i`.
     #[inline(always)]
     fn record(&mut self, i: usize, step: usize, dt: f64, x: &State4<L>, u: &Pair<L>) {
         if let Some(log) = &mut self.logs[i] {
@@ -352,15 +360,22 @@ impl<const L: usize> Group<L> {
         self.active[i] = false;
     }
 
-    /// Puts the state of ended lanes at rest at the reference: lanes that compute nothing
-    /// unusual from here on (no overflow, no angle past the limit, no slow sine).
+    /// Freezes the lanes that hold no run: upright at rest, no gravity, no gain, no input,
+    /// so that their accelerations are exactly zero from here on and they never trip the
+    /// group's tests (a finite state, an angle below the limit) or take a slow sine.
     #[inline(always)]
-    fn park_ended(&mut self, s: &Schedule) {
+    fn park_ended(&mut self) {
         for i in 0..L {
             if !self.active[i] {
                 for j in 0..4 {
-                    self.x[j].0[i] = if j % 2 == 0 { s.x_ref[j] } else { 0.0 };
+                    self.x[j].0[i] = 0.0;
+                    self.k[0][j].0[i] = 0.0;
+                    self.k[1][j].0[i] = 0.0;
                 }
+                for j in 0..2 {
+                    (self.u_ref[j].0[i], self.u[j].0[i], self.cmd[j].0[i]) = (0.0, 0.0, 0.0);
+                }
+                (self.p.p4.0[i], self.p.p5.0[i]) = (0.0, 0.0);
             }
         }
     }
@@ -373,7 +388,11 @@ impl<const L: usize> Group<L> {
         let logging = s.log_every.is_some();
         let log_every = s.log_every.unwrap_or(usize::MAX);
         let mut next_log = if logging { 0 } else { usize::MAX };
-        self.park_ended(s);
+        self.park_ended();
+        // As the one-run path, which looks before its first step even when there is none.
+        if stop.load(Ordering::Relaxed) {
+            return self.out;
+        }
         while step < s.n_steps {
             if step % crate::sweep::STOP_CHECK_STEPS == 0 && stop.load(Ordering::Relaxed) {
                 return self.out;
@@ -427,7 +446,7 @@ impl<const L: usize> Group<L> {
                 if !self.active.iter().any(|&a| a) {
                     return self.out;
                 }
-                self.park_ended(s);
+                self.park_ended();
             }
         }
         self.end_lanes(s, step, step == next_control, |_| Some(Status::Completed));

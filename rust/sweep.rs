@@ -12,10 +12,10 @@
 //! Each run is the run [`crate::sim::simulate`] does with the same model, initial state and
 //! [`SimConfig`]: a run that needs the one-run simulator is run by it
 //! ([`crate::sim::Simulator::advance_observed`], which shows the summaries every sample), and
-//! runs of bare links without PID go eight to a vector through [`crate::lockstep`], whose
-//! lanes do the simulator's operations through the same generic formulas. A designed `K` is
-//! `lqr(A, B, diag(q), diag(r))` on `linearize(links, x_ref)` (with the motors folded in when
-//! there are motors). So every number is bit for bit what a one-by-one run gives, whatever
+//! runs of bare links without PID go in lock-step groups (one run per vector lane) through
+//! [`crate::lockstep`], whose lanes do the simulator's operations through the same generic
+//! formulas. A designed `K` is `lqr(A, B, diag(q), diag(r))` on `linearize(links, x_ref)`
+//! (with the motors folded in when there are motors). So every number is bit for bit what a one-by-one run gives, whatever
 //! the number of threads or the instruction set: a run is independent of the others and
 //! rayon only decides which thread runs it.
 //!
@@ -35,6 +35,7 @@
 
 use crate::control::Controller;
 use crate::error::{Error, Result};
+use crate::lanes::Real;
 use crate::linearize::linearize;
 use crate::lockstep::{run_group, Isa, LaneRun, Schedule};
 use crate::lqr::lqr;
@@ -987,6 +988,23 @@ pub fn thread_pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
     Ok(pool)
 }
 
+/// `|e|²`, summed in index order (one formula for single runs and lanes).
+#[inline(always)]
+pub(crate) fn sq_norm<T: Real>(e: &[T; 4]) -> T {
+    e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3]
+}
+
+/// The cost term `Σ q_i e_i² + Σ r_j v_j²` of a sample, in index order.
+#[inline(always)]
+pub(crate) fn cost_term<T: Real>(q: &[T; 4], r: &[T; 2], e: &[T; 4], v: &[T; 2]) -> T {
+    q[0] * e[0] * e[0]
+        + q[1] * e[1] * e[1]
+        + q[2] * e[2] * e[2]
+        + q[3] * e[3] * e[3]
+        + r[0] * v[0] * v[0]
+        + r[1] * v[1] * v[1]
+}
+
 /// Summaries accumulated over the samples of one run.
 struct Observer {
     x_ref: State,
@@ -1048,19 +1066,12 @@ impl<const N: usize> crate::sim::Observer<N> for Observer {
             x[2] - self.x_ref[2],
             x[3] - self.x_ref[3],
         ];
-        let n2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3];
-        self.inside = n2 < self.tol2;
+        self.inside = sq_norm(&e) < self.tol2;
         if !self.inside {
             self.last_outside = Some(step);
         }
         let v = [u[0] - self.u_ref[0], u[1] - self.u_ref[1]];
-        let (q, r) = (&self.q, &self.r);
-        self.term = q[0] * e[0] * e[0]
-            + q[1] * e[1] * e[1]
-            + q[2] * e[2] * e[2]
-            + q[3] * e[3] * e[3]
-            + r[0] * v[0] * v[0]
-            + r[1] * v[1] * v[1];
+        self.term = cost_term(&self.q, &self.r, &e, &v);
     }
 
     #[inline(always)]
@@ -1309,9 +1320,12 @@ mod tests {
                 cfg.log_every = 13;
                 let tr = simulate(&model, &x0, &cfg).unwrap();
                 let log = o.log.as_ref().unwrap();
+                // Bits, not values: a NaN input (inf - inf in K e before an overflow) is
+                // equal to itself here.
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(
-                    (&log.t, &log.x, &log.u),
-                    (&tr.t, &tr.x, &tr.u),
+                    (bits(&log.t), bits(&log.x), bits(&log.u)),
+                    (bits(&tr.t), bits(&tr.x), bits(&tr.u)),
                     "{simd:?} run {i}"
                 );
                 statuses.insert(o.status_code());
