@@ -112,7 +112,7 @@ pub struct LinkParams {
 impl LinkParams {
     /// Two uniform rods (`c = l/2`, `I = m l^2 / 12`), no friction, standard gravity.
     pub fn uniform_rods(m1: f64, m2: f64, l1: f64, l2: f64) -> Self {
-        // An overflowing inertia is reported by Model::from_links under the names given here.
+        // An overflowing inertia is reported by Model::uniform_rods under the names given here.
         LinkParams {
             m1,
             l1,
@@ -269,6 +269,66 @@ fn check_mass_matrix(p1: f64, p2: f64, off: f64) -> Result<()> {
     Ok(())
 }
 
+/// One term `k * prod(value^exponent)` of a derived coefficient, over named caller arguments.
+type Term<'a> = (f64, &'a [(&'static str, f64, i32)]);
+
+/// The error for a derived coefficient `formula` (a sum of `terms`) that overflowed: it names
+/// the argument with the largest share (in decades) of the largest term, shows its value and
+/// the bound below which the coefficient stays finite, the other arguments as given.
+fn overflow_error(formula: &str, terms: &[Term]) -> Error {
+    // In log2, so that a product beyond f64 still compares.
+    let factor_log = |&(_, v, e): &(&str, f64, i32)| f64::from(e) * v.log2();
+    let term_log = |t: &Term| t.0.log2() + t.1.iter().map(factor_log).sum::<f64>();
+    let big = terms
+        .iter()
+        .max_by(|a, b| term_log(a).total_cmp(&term_log(b)))
+        .expect("a coefficient has terms");
+    let &(name, value, _) = big
+        .1
+        .iter()
+        .max_by(|a, b| factor_log(a).total_cmp(&factor_log(b)))
+        .expect("a term has factors");
+    // log2 of the coefficient with `name` set to 2^lv (in every term it enters).
+    let coefficient_log = |lv: f64| {
+        let logs = terms.iter().map(|t| {
+            t.0.log2()
+                + t.1
+                    .iter()
+                    .map(|&(n, v, e)| f64::from(e) * if n == name { lv } else { v.log2() })
+                    .sum::<f64>()
+        });
+        let top = logs.clone().fold(f64::NEG_INFINITY, f64::max);
+        if top == f64::NEG_INFINITY {
+            return top;
+        }
+        top + logs.map(|l| (l - top).exp2()).sum::<f64>().log2()
+    };
+    let max_log = f64::MAX.log2();
+    let bound = if coefficient_log(f64::NEG_INFINITY) > max_log {
+        "(the other parameters overflow it too)".to_owned()
+    } else {
+        // Increasing in the named argument: bisect on its log2.
+        let (mut lo, mut hi) = (-1100.0f64, value.log2().max(-1100.0));
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if coefficient_log(mid) > max_log {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        format!(
+            "{name} below about {:.3e} with the other parameters as given",
+            lo.exp2()
+        )
+    };
+    Error::invalid(
+        name,
+        value,
+        &format!("a finite number >= 0 small enough that {formula} stays finite: {bound}"),
+    )
+}
+
 impl Model {
     /// A model from the lumped coefficients (kg m^2 for `p1..p3`, N m for `p4`, `p5`) and
     /// joint frictions. Rejects non-finite or negative values and a mass matrix
@@ -318,37 +378,122 @@ impl Model {
     }
 
     /// The physically derived model of two rigid links.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming a field of `p` that is not finite and `>= 0`, or,
+    /// for finite fields so large that a lumped coefficient overflows (`l1 = 1e200` makes
+    /// `p1 = I1 + m1 c1^2 + m2 l1^2` infinite), the field with the largest share of it, its
+    /// value and the bound that keeps the coefficient finite;
+    /// [`Error::MassMatrixNotPositiveDefinite`] for a (numerically) singular mass matrix.
     pub fn from_links(p: &LinkParams) -> Result<Self> {
         p.validate()?;
-        let coefficients = [
-            (
-                "m1, c1, I1, m2, l1",
-                p.i1 + p.m1 * p.c1 * p.c1 + p.m2 * p.l1 * p.l1,
-            ),
-            ("m2, c2, I2", p.i2 + p.m2 * p.c2 * p.c2),
-            ("m2, l1, c2", p.m2 * p.l1 * p.c2),
-            ("m1, c1, m2, l1, g", (p.m1 * p.c1 + p.m2 * p.l1) * p.g),
-            ("m2, c2, g", p.m2 * p.c2 * p.g),
-        ];
-        // Name the link parameters, not the derived coefficient the user never gave.
-        for (names, v) in coefficients {
-            if !v.is_finite() {
-                return Err(Error::invalid(
-                    names,
-                    format!("{p:?}"),
-                    "link parameters whose products stay finite (they overflow)",
-                ));
+        Model::from_valid_links(p, |k| {
+            let (i1, c1, m1, m2, l1) = (
+                ("I1", p.i1, 1),
+                ("c1", p.c1, 2),
+                ("m1", p.m1, 1),
+                ("m2", p.m2, 1),
+                ("l1", p.l1, 1),
+            );
+            let (i2, c2, g) = (("I2", p.i2, 1), ("c2", p.c2, 1), ("g", p.g, 1));
+            match k {
+                0 => overflow_error(
+                    "p1 = I1 + m1 c1^2 + m2 l1^2",
+                    &[
+                        (1.0, &[i1]),
+                        (1.0, &[m1, c1]),
+                        (1.0, &[m2, ("l1", p.l1, 2)]),
+                    ],
+                ),
+                1 => overflow_error(
+                    "p2 = I2 + m2 c2^2",
+                    &[(1.0, &[i2]), (1.0, &[m2, ("c2", p.c2, 2)])],
+                ),
+                2 => overflow_error("p3 = m2 l1 c2", &[(1.0, &[m2, l1, c2])]),
+                3 => overflow_error(
+                    "p4 = (m1 c1 + m2 l1) g",
+                    &[(1.0, &[m1, ("c1", p.c1, 1), g]), (1.0, &[m2, l1, g])],
+                ),
+                _ => overflow_error("p5 = m2 c2 g", &[(1.0, &[m2, c2, g])]),
             }
+        })
+    }
+
+    /// [`Model::from_links`] for parameters already checked to be finite and `>= 0` (the
+    /// derived `c`, `I` of [`Model::rods`] may be infinite): `blame(k)` is the error for a
+    /// lumped coefficient `p{k+1}` that overflowed, naming the caller's argument.
+    fn from_valid_links(p: &LinkParams, blame: impl Fn(usize) -> Error) -> Result<Self> {
+        let coefficients = [
+            p.i1 + p.m1 * p.c1 * p.c1 + p.m2 * p.l1 * p.l1,
+            p.i2 + p.m2 * p.c2 * p.c2,
+            p.m2 * p.l1 * p.c2,
+            (p.m1 * p.c1 + p.m2 * p.l1) * p.g,
+            p.m2 * p.c2 * p.g,
+        ];
+        if let Some(k) = coefficients.iter().position(|v| !v.is_finite()) {
+            return Err(blame(k));
         }
-        let [p1, p2, p3, p4, p5] = coefficients.map(|(_, v)| v);
+        let [p1, p2, p3, p4, p5] = coefficients;
         let mut m = Model::from_coefficients(p1, p2, p3, p4, p5, p.b1, p.b2)?;
         m.lengths = Some((p.l1, p.l2));
         Ok(m)
     }
 
     /// Two uniform rods, physically derived (the default model), standard gravity.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `m1`, `m2`, `l1` or `l2`: not finite and `>= 0`, or
+    /// so large that a derived inertia or coefficient overflows (then with the bound);
+    /// [`Error::MassMatrixNotPositiveDefinite`] for a singular mass matrix (`m1 = m2 = 0`).
     pub fn uniform_rods(m1: f64, m2: f64, l1: f64, l2: f64) -> Result<Self> {
-        Model::from_links(&LinkParams::uniform_rods(m1, m2, l1, l2))
+        Model::rods(m1, m2, l1, l2, G_STANDARD, 0.0, 0.0)
+    }
+
+    /// [`Model::uniform_rods`] with gravity and joint frictions (the Python constructor):
+    /// every error names one of these seven arguments.
+    pub(crate) fn rods(
+        m1: f64,
+        m2: f64,
+        l1: f64,
+        l2: f64,
+        g: f64,
+        b1: f64,
+        b2: f64,
+    ) -> Result<Self> {
+        for (name, v) in [
+            ("m1", m1),
+            ("m2", m2),
+            ("l1", l1),
+            ("l2", l2),
+            ("g", g),
+            ("b1", b1),
+            ("b2", b2),
+        ] {
+            check_nonneg(name, v)?;
+        }
+        let p = LinkParams {
+            g,
+            b1,
+            b2,
+            ..LinkParams::uniform_rods(m1, m2, l1, l2)
+        };
+        // In the caller's terms: I1 + m1 c1^2 = m1 l1^2 / 3, I2 + m2 c2^2 = m2 l2^2 / 3 (an
+        // infinite I = m l^2 / 12 makes its coefficient infinite, so it is caught here too).
+        let (m1, m2, g) = (("m1", m1, 1), ("m2", m2, 1), ("g", g, 1));
+        let (l1, l2, l1sq, l2sq) = (("l1", l1, 1), ("l2", l2, 1), ("l1", l1, 2), ("l2", l2, 2));
+        Model::from_valid_links(&p, |k| match k {
+            0 => overflow_error(
+                "p1 = m1 l1^2 / 3 + m2 l1^2",
+                &[(1.0 / 3.0, &[m1, l1sq]), (1.0, &[m2, l1sq])],
+            ),
+            1 => overflow_error("p2 = m2 l2^2 / 3", &[(1.0 / 3.0, &[m2, l2sq])]),
+            2 => overflow_error("p3 = m2 l1 l2 / 2", &[(0.5, &[m2, l1, l2])]),
+            3 => overflow_error(
+                "p4 = (m1 / 2 + m2) l1 g",
+                &[(0.5, &[m1, l1, g]), (1.0, &[m2, l1, g])],
+            ),
+            _ => overflow_error("p5 = m2 l2 g / 2", &[(0.5, &[m2, l2, g])]),
+        })
     }
 
     /// The source paper's model: uniform rods `m1 = m2 = 0.5 kg`, `l1 = l2 = 1 m`,
@@ -593,6 +738,71 @@ mod tests {
             Model::from_coefficients(1.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0),
             Err(Error::MassMatrixNotPositiveDefinite { .. })
         ));
+    }
+
+    /// The bound an overflow error states, parsed back from its message.
+    fn stated_bound(e: &Error) -> f64 {
+        let Error::InvalidParameter { expected, .. } = e else {
+            panic!("{e}")
+        };
+        let tail = expected.split("below about ").nth(1).expect("a bound");
+        tail.split(' ').next().unwrap().parse().unwrap()
+    }
+
+    #[test]
+    fn overflowing_coefficients_name_the_argument_and_a_correct_bound() {
+        // uniform_rods: the inertia m1 l1^2 / 12 (and p1) overflow; l1 is named, not I1 or p1.
+        let e = Model::uniform_rods(0.5, 0.5, 1e200, 1.0).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, value, .. } if name == "l1" && value == "1e200"),
+            "{e}"
+        );
+        let b = stated_bound(&e);
+        let r = Model::uniform_rods(0.5, 0.5, 0.999 * b, 1.0);
+        assert!(r.is_ok(), "{b:e}: {r:?}");
+        assert!(Model::uniform_rods(0.5, 0.5, 1.001 * b, 1.0).is_err());
+        // A huge mass is named when it has the larger share; the frictions and g of rods too.
+        let e = Model::rods(1e300, 0.5, 1e10, 1.0, 9.81, 0.0, 0.0).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "m1"),
+            "{e}"
+        );
+        let e = Model::rods(5.0, 5.0, 1.0, 1.0, 1e308, 0.0, 0.0).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "g"),
+            "{e}"
+        );
+        let b = stated_bound(&e);
+        assert!(Model::rods(5.0, 5.0, 1.0, 1.0, 0.999 * b, 0.0, 0.0).is_ok());
+        // from_links: l1 = 1e200 overflows p1 = I1 + m1 c1^2 + m2 l1^2 through m2 l1^2.
+        let p = LinkParams {
+            l1: 1e200,
+            ..LinkParams::uniform_rods(0.5, 0.5, 1.0, 1.0)
+        };
+        let e = Model::from_links(&p).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "l1"),
+            "{e}"
+        );
+        let b = stated_bound(&e);
+        for (l1, ok) in [(0.999 * b, true), (1.001 * b, false)] {
+            assert_eq!(
+                Model::from_links(&LinkParams { l1, ..p }).is_ok(),
+                ok,
+                "l1 = {l1:e}"
+            );
+        }
+        // A sum of finite terms that overflows: I1 near f64::MAX plus m1 c1^2.
+        let p = LinkParams {
+            i1: 1.5e308,
+            c1: 1e154,
+            ..LinkParams::uniform_rods(0.5, 0.5, 1.0, 1.0)
+        };
+        let e = Model::from_links(&p).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "I1"),
+            "{e}"
+        );
     }
 
     #[test]

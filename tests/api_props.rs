@@ -342,7 +342,6 @@ const LINK_NAMES: [&str; 11] = [
 ];
 
 #[test]
-#[ignore = "open fault, issue 5: Model::uniform_rods / from_links name a derived I1, I2 or p1 that overflowed (rust/model.rs, outside this pass; the Python layer names l1 / m1)"]
 fn model_construction() {
     let strategy = proptest::collection::vec(any_f64(), 11);
     check("Model constructors", strategy, |tally, v| {
@@ -1037,7 +1036,6 @@ fn fault_c2d_hangs_on_huge_a_dt() {
 /// (derived values overflowed). rust/model.rs `LinkParams::uniform_rods` / `from_links`
 /// should name `l1` (the argument whose size overflowed).
 #[test]
-#[ignore = "open fault, issue 5: rust/model.rs names the derived I1 / p1 (outside this pass; the Python layer names l1)"]
 fn fault_errors_name_derived_parameters() {
     for r in [
         Model::uniform_rods(0.5, 0.5, 1e200, 1.0),

@@ -77,35 +77,9 @@ impl PyModel {
         b1: f64,
         b2: f64,
     ) -> PyResult<Self> {
-        let given = [
-            ("m1", m1),
-            ("m2", m2),
-            ("l1", l1),
-            ("l2", l2),
-            ("g", g),
-            ("b1", b1),
-            ("b2", b2),
-        ];
-        for (name, v) in given {
-            crate::error::check_nonneg(name, v).py()?;
-        }
-        for (name, v) in [("m1, l1", m1 * l1 * l1), ("m2, l2", m2 * l2 * l2)] {
-            if !v.is_finite() {
-                return Err(to_py_err(crate::Error::invalid(
-                    name,
-                    format!("m l^2 = {v}"),
-                    "a mass and length whose inertia m l^2 / 12 is finite",
-                )));
-            }
-        }
-        let p = LinkParams {
-            g,
-            b1,
-            b2,
-            ..LinkParams::uniform_rods(m1, m2, l1, l2)
-        };
         Ok(PyModel {
-            inner: RsModel::from_links(&p).py()?,
+            // Every error names one of the seven arguments (an overflowing m l^2 included).
+            inner: RsModel::rods(m1, m2, l1, l2, g, b1, b2).py()?,
             label: format!("uniform_rods(m1={m1}, m2={m2}, l1={l1}, l2={l2})"),
         })
     }
