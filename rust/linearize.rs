@@ -35,7 +35,8 @@ pub fn jacobians(
             reason: format!("it cannot be inverted at a1 = {q1}, a2 = {q2}"),
         }
     })?;
-    let acc = model.accel_with(x, u, kind);
+    // Unchecked: an overflow is named below, from the Jacobian entries.
+    let acc = model.accel(x, kind.to_generalized(u));
 
     // dM/dq1 = -dM/dq2 = [[0, -p3 s12], [-p3 s12, 0]].
     let dm_dq1_acc = Vec2::new(-p3 * s12 * acc[1], -p3 * s12 * acc[0]);
@@ -67,7 +68,7 @@ pub fn jacobians(
     if !(finite_all(a.as_slice()) && finite_all(b.as_slice())) {
         // The input enters only through the accelerations (and B not at all): if the state
         // alone gives finite terms, the input is what overflowed.
-        let state_only = model.accel_with(x, Vec2::zeros(), kind);
+        let state_only = model.accel(x, Vec2::zeros());
         let (name, value) = if finite_all(state_only.as_slice()) && !finite_all(acc.as_slice()) {
             ("u", format!("{:?}", u.as_slice()))
         } else {
@@ -134,7 +135,8 @@ pub fn linearize(
             "an input whose generalized torques [t1 - t2, t2] are finite",
         ));
     }
-    let acc = model.accel_with(x_eq, u, kind);
+    // Unchecked: a non-finite result is judged (and blamed) with the tolerance below.
+    let acc = model.accel(x_eq, kind.to_generalized(u));
     // Scale: the accelerations that gravity and the input alone would cause. The tolerance
     // is formed as TOL * |M^-1| * force, smallest factor first, so that it overflows only
     // where the accelerations it bounds are beyond f64 too; then the point cannot be judged.
@@ -180,7 +182,7 @@ mod tests {
         kind: InputKind,
     ) -> (Matrix4<f64>, Matrix4x2<f64>) {
         let f = |x: &State, u: Vec2| {
-            let a = model.accel_with(x, u, kind);
+            let a = model.accel_with(x, u, kind).unwrap();
             State::new(x[1], a[0], x[3], a[1])
         };
         let h = 1e-6;

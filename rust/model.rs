@@ -9,7 +9,7 @@
 //! Joint 1 friction acts on `a1'`, joint 2 friction on the relative rate `a2' - a1'`.
 //! The model holds no state: every function takes the state it works on.
 
-use crate::error::{check_nonneg, Error, Result};
+use crate::error::{check_finite, check_nonneg, Error, Result};
 use crate::lanes::Real;
 use nalgebra::{Matrix2, Vector2, Vector4};
 
@@ -598,7 +598,9 @@ impl Model {
     /// Angular accelerations `[a1'', a2'']` for state `x` and generalized torques `m`.
     ///
     /// This is the hot path of the simulator: two sine/cosine pairs, a 2x2 solve by
-    /// Cramer's rule, no allocation.
+    /// Cramer's rule, no allocation. It is **unchecked** for speed: a non-finite `x` or `m`,
+    /// or a finite state so extreme that a term overflows (a rate of 1e200 squared), gives
+    /// inf or NaN. [`Model::accel_checked`] is the same formula with an error path.
     #[inline(always)]
     pub fn accel(&self, x: &State, m: Vec2) -> Vec2 {
         // The crate's own sine/cosine (within 1 ulp of std, the same bits on every machine).
@@ -609,12 +611,50 @@ impl Model {
         Vec2::new(a1, a2)
     }
 
-    /// Accelerations for an input of the given kind.
-    pub fn accel_with(&self, x: &State, u: Vec2, kind: InputKind) -> Vec2 {
-        self.accel(x, kind.to_generalized(u))
+    /// [`Model::accel`] with its arguments and result checked: the same bits where it is
+    /// finite, else an error.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `x[i]` or `m[i]` if it is not finite; naming `x`
+    /// if the accelerations overflow at this state even without input, else `m` (the
+    /// torques alone overflow them).
+    pub fn accel_checked(&self, x: &State, m: Vec2) -> Result<Vec2> {
+        self.accel_or_blame(x, m, "m", m)
     }
 
-    /// The state derivative `x' = f(x, m)` for generalized torques `m`.
+    /// Accelerations for an input of the given kind.
+    ///
+    /// # Errors
+    /// As [`Model::accel_checked`], with the input named `u` (joint torques whose difference
+    /// `t1 - t2` overflows are blamed on `u` too).
+    pub fn accel_with(&self, x: &State, u: Vec2, kind: InputKind) -> Result<Vec2> {
+        self.accel_or_blame(x, kind.to_generalized(u), "u", u)
+    }
+
+    /// `accel(x, m)` checked; `given` (named `input`) is the caller's input that `m` came from.
+    fn accel_or_blame(&self, x: &State, m: Vec2, input: &str, given: Vec2) -> Result<Vec2> {
+        check_finite("x", x.as_slice())?;
+        check_finite(input, given.as_slice())?;
+        let a = self.accel(x, m);
+        if all_finite(a.as_slice()) {
+            return Ok(a);
+        }
+        Err(if all_finite(self.accel(x, Vec2::zeros()).as_slice()) {
+            Error::invalid(
+                input,
+                format!("{:?}", given.as_slice()),
+                "an input whose accelerations at this state are finite (these overflow)",
+            )
+        } else {
+            blame_state(
+                x,
+                "a state at which the accelerations are finite (these overflow)",
+            )
+        })
+    }
+
+    /// The state derivative `x' = f(x, m)` for generalized torques `m`: the simulator's hot
+    /// path, unchecked like [`Model::accel`].
     #[inline(always)]
     pub fn deriv(&self, x: &State, m: Vec2) -> State {
         let a = self.accel(x, m);
@@ -622,7 +662,31 @@ impl Model {
     }
 
     /// Inverse dynamics: the input of kind `kind` that produces accelerations `acc` at `x`.
-    pub fn inverse_dynamics(&self, x: &State, acc: Vec2, kind: InputKind) -> Vec2 {
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `x[i]` or `acc[i]` if it is not finite; naming `x`
+    /// if the input overflows even for zero accelerations (the rate and gravity terms), else
+    /// `acc`.
+    pub fn inverse_dynamics(&self, x: &State, acc: Vec2, kind: InputKind) -> Result<Vec2> {
+        check_finite("x", x.as_slice())?;
+        check_finite("acc", acc.as_slice())?;
+        let u = self.inverse_dynamics_unchecked(x, acc, kind);
+        if all_finite(u.as_slice()) {
+            return Ok(u);
+        }
+        let at_rest = self.inverse_dynamics_unchecked(x, Vec2::zeros(), kind);
+        Err(if all_finite(at_rest.as_slice()) {
+            Error::invalid(
+                "acc",
+                format!("{:?}", acc.as_slice()),
+                "accelerations whose input at this state is finite (it overflows)",
+            )
+        } else {
+            blame_state(x, "a state at which the input is finite (it overflows)")
+        })
+    }
+
+    fn inverse_dynamics_unchecked(&self, x: &State, acc: Vec2, kind: InputKind) -> Vec2 {
         let (s1, s2, s12) = (x[0].sin(), x[2].sin(), (x[0] - x[2]).sin());
         let m = self.mass_matrix(x[0], x[2]) * acc - self.bias(x, s1, s2, s12);
         kind.from_generalized(m)
@@ -638,27 +702,88 @@ impl Model {
     }
 
     /// Kinetic energy, J.
-    pub fn kinetic_energy(&self, x: &State) -> f64 {
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `x[i]` if it is not finite, or `x` if the rates are
+    /// so large that the energy overflows.
+    pub fn kinetic_energy(&self, x: &State) -> Result<f64> {
+        check_finite("x", x.as_slice())?;
+        finite_or_blame(self.kinetic_unchecked(x), x, "kinetic energy")
+    }
+
+    /// Potential energy, J, zero with both centres of mass at the pivot height.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `x[i]` if it is not finite, or `x` if the energy
+    /// overflows there (`p4 cos a1 + p5 cos a2` beyond f64, possible only for `p4`, `p5`
+    /// near `f64::MAX`).
+    pub fn potential_energy(&self, x: &State) -> Result<f64> {
+        check_finite("x", x.as_slice())?;
+        finite_or_blame(self.potential_unchecked(x), x, "potential energy")
+    }
+
+    /// Total energy (kinetic + potential), J: **unchecked** (inf or NaN where the energy
+    /// overflows or `x` is not finite), a quick diagnostic for the simulator's own tests.
+    /// [`Model::energy_checked`] has the error path.
+    pub fn energy(&self, x: &State) -> f64 {
+        self.kinetic_unchecked(x) + self.potential_unchecked(x)
+    }
+
+    /// [`Model::energy`] checked: the same value where it is finite.
+    ///
+    /// # Errors
+    /// As [`Model::kinetic_energy`] and [`Model::potential_energy`], and naming `x` if
+    /// their sum overflows.
+    pub fn energy_checked(&self, x: &State) -> Result<f64> {
+        let e = self.kinetic_energy(x)? + self.potential_energy(x)?;
+        finite_or_blame(e, x, "energy")
+    }
+
+    fn kinetic_unchecked(&self, x: &State) -> f64 {
         let (w1, w2) = (x[1], x[3]);
         0.5 * self.p1 * w1 * w1
             + 0.5 * self.p2 * w2 * w2
             + (self.p3 * (x[0] - x[2]).cos() + self.p6) * w1 * w2
     }
 
-    /// Potential energy, J, zero with both centres of mass at the pivot height.
-    pub fn potential_energy(&self, x: &State) -> f64 {
+    fn potential_unchecked(&self, x: &State) -> f64 {
         self.p4 * x[0].cos() + self.p5 * x[2].cos()
     }
 
-    /// Total energy (kinetic + potential), J.
-    pub fn energy(&self, x: &State) -> f64 {
-        self.kinetic_energy(x) + self.potential_energy(x)
-    }
-
-    /// Power that friction removes from the links, W (>= 0).
-    pub fn friction_power(&self, x: &State) -> f64 {
+    /// Power that friction removes from the links, W (>= 0). A joint without friction adds
+    /// exactly 0 at any finite rate.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `x[i]` if it is not finite, or `x` if the rates are
+    /// so large that the power overflows.
+    pub fn friction_power(&self, x: &State) -> Result<f64> {
+        check_finite("x", x.as_slice())?;
         let (w1, w2) = (x[1], x[3]);
-        self.b1 * w1 * w1 + self.b2 * (w2 - w1) * (w2 - w1)
+        // `0 * inf` would be NaN where the relative rate w2 - w1 overflows.
+        let viscous = |b: f64, w: f64| if b == 0.0 { 0.0 } else { b * w * w };
+        let p = viscous(self.b1, w1) + viscous(self.b2, w2 - w1);
+        finite_or_blame(p, x, "friction power")
+    }
+}
+
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().all(|v| v.is_finite())
+}
+
+/// An [`Error::InvalidParameter`] naming the state `x` (shown whole).
+fn blame_state(x: &State, expected: &str) -> Error {
+    Error::invalid("x", format!("{:?}", x.as_slice()), expected)
+}
+
+/// `v`, or an error naming `x` when the `what` computed from it overflowed.
+fn finite_or_blame(v: f64, x: &State, what: &str) -> Result<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(blame_state(
+            x,
+            &format!("a state at which the {what} is finite (it overflows)"),
+        ))
     }
 }
 
@@ -692,8 +817,8 @@ mod tests {
             let x = State::from_fn(|_, _| 4.0 * lcg(&mut seed) - 2.0);
             let u = Vec2::new(lcg(&mut seed) - 0.5, lcg(&mut seed) - 0.5);
             for kind in [InputKind::Generalized, InputKind::Joint] {
-                let acc = m.accel_with(&x, u, kind);
-                let back = m.inverse_dynamics(&x, acc, kind);
+                let acc = m.accel_with(&x, u, kind).unwrap();
+                let back = m.inverse_dynamics(&x, acc, kind).unwrap();
                 assert!((back - u).abs().max() < 1e-12, "{kind:?}: {back} vs {u}");
             }
         }
@@ -705,7 +830,7 @@ mod tests {
         for kind in [InputKind::Generalized, InputKind::Joint] {
             let u = m.gravity_input(0.3, -0.2, kind);
             let x = State::new(0.3, 0.0, -0.2, 0.0);
-            assert!(m.accel_with(&x, u, kind).abs().max() < 1e-14);
+            assert!(m.accel_with(&x, u, kind).unwrap().abs().max() < 1e-14);
         }
     }
 
@@ -816,7 +941,7 @@ mod tests {
         let dx = m.deriv(&x, u);
         let h = 1e-6;
         let de = (m.energy(&(x + dx * h)) - m.energy(&(x - dx * h))) / (2.0 * h);
-        let power = u[0] * x[1] + u[1] * x[3] - m.friction_power(&x);
+        let power = u[0] * x[1] + u[1] * x[3] - m.friction_power(&x).unwrap();
         assert!((de - power).abs() < 1e-7, "{de} vs {power}");
     }
 }

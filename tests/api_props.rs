@@ -480,8 +480,51 @@ fn with_motors_keeps_the_model_usable() {
 // Dynamics
 // ---------------------------------------------------------------------------------------------
 
+/// A checked dynamics result: `Ok` must be finite (and, for `exact`, bit-identical to the
+/// unchecked formula), `Err` must be `InvalidParameter` naming one of `names`, and an `Err`
+/// is allowed only where the unchecked formula is not finite (`unchecked_finite == false`).
+fn check_dynamics(
+    tally: &Mutex<Tally>,
+    what: &str,
+    r: &Result<Vec<f64>, Error>,
+    unchecked: &[f64],
+    names: &[&str],
+    input: &str,
+) -> Result<(), TestCaseError> {
+    count(tally, r);
+    match r {
+        Ok(v) if !finite(v) => violation(tally, &format!("{what}: Ok but not finite"), input),
+        Ok(v)
+            if v.iter()
+                .zip(unchecked)
+                .any(|(a, b)| a.to_bits() != b.to_bits()) =>
+        {
+            violation(
+                tally,
+                &format!("{what}: differs from the unchecked formula"),
+                input,
+            )
+        }
+        Ok(_) => Ok(()),
+        Err(_) if finite(unchecked) => violation(
+            tally,
+            &format!("{what}: refused a finite result: {r:?}"),
+            input,
+        ),
+        Err(e @ Error::InvalidParameter { .. })
+            if names.contains(&named(e).unwrap_or_default().as_str()) =>
+        {
+            Ok(())
+        }
+        Err(e) => violation(
+            tally,
+            &format!("{what}: error names none of {names:?}: {e}"),
+            input,
+        ),
+    }
+}
+
 #[test]
-#[ignore = "open fault, issue 5: accel_with, inverse_dynamics, energy and friction_power have no error path and overflow at finite extreme states (rust/model.rs, outside this pass; the Python layer checks the results and names x)"]
 fn dynamics_are_finite() {
     let strategy = (models(), states(finite_f64()), vec2s(finite_f64()), kinds());
     check("Model dynamics", strategy, |tally, (model, x, u, kind)| {
@@ -490,28 +533,63 @@ fn dynamics_are_finite() {
             x.as_slice(),
             u.as_slice()
         );
-        tally.lock().unwrap().ok += 1;
-        let acc = model.accel_with(&x, u, kind);
-        if !finite(acc.as_slice()) {
-            violation(
+        let v = |r: Result<Vec2, Error>| r.map(|a| a.as_slice().to_vec());
+        let s = |r: Result<f64, Error>| r.map(|e| vec![e]);
+        // The unchecked formula for comparison: Model::accel, which accel_with wraps.
+        let m = kind.to_generalized(u);
+        let raw = model.accel(&x, m);
+        let r = v(model.accel_with(&x, u, kind));
+        check_dynamics(tally, "accel_with", &r, raw.as_slice(), &["x", "u"], &input)?;
+        let r = v(model.accel_checked(&x, m));
+        check_dynamics(
+            tally,
+            "accel_checked",
+            &r,
+            raw.as_slice(),
+            &["x", "m"],
+            &input,
+        )?;
+        // inverse_dynamics: Ok must be finite, Err must name x or acc.
+        let acc = Vec2::new(0.5, -0.5);
+        match model.inverse_dynamics(&x, acc, kind) {
+            Ok(t) if !finite(t.as_slice()) => {
+                violation(tally, "inverse_dynamics: Ok but not finite", &input)?
+            }
+            Err(e) if !["x", "acc"].contains(&named(&e).unwrap_or_default().as_str()) => {
+                violation(tally, &format!("inverse_dynamics: {e}"), &input)?
+            }
+            _ => {}
+        }
+        let energy = model.energy(&x);
+        let r = s(model.energy_checked(&x));
+        check_dynamics(tally, "energy_checked", &r, &[energy], &["x"], &input)?;
+        for (what, r) in [
+            ("kinetic_energy", model.kinetic_energy(&x)),
+            ("potential_energy", model.potential_energy(&x)),
+        ] {
+            match r {
+                Ok(e) if !e.is_finite() => {
+                    violation(tally, &format!("{what}: Ok but not finite"), &input)?
+                }
+                Err(e) if named(&e).as_deref() != Some("x") => {
+                    violation(tally, &format!("{what}: {e}"), &input)?
+                }
+                _ => {}
+            }
+        }
+        match model.friction_power(&x) {
+            Ok(fp) if !(fp.is_finite() && fp >= 0.0) => {
+                violation(tally, "friction_power: non-finite or negative", &input)?
+            }
+            Err(e) if named(&e).as_deref() != Some("x") => {
+                violation(tally, &format!("friction_power: {e}"), &input)?
+            }
+            Err(_) if model.friction() == [0.0, 0.0] => violation(
                 tally,
-                "accel_with: non-finite for a finite state and input",
+                "friction_power: refused for a frictionless model",
                 &input,
-            )?;
-        }
-        if !finite(
-            model
-                .inverse_dynamics(&x, Vec2::new(0.5, -0.5), kind)
-                .as_slice(),
-        ) {
-            violation(tally, "inverse_dynamics: non-finite", &input)?;
-        }
-        if !model.energy(&x).is_finite() {
-            violation(tally, "energy: non-finite", &input)?;
-        }
-        let fp = model.friction_power(&x);
-        if !(fp.is_finite() && fp >= 0.0) {
-            violation(tally, "friction_power: non-finite or negative", &input)?;
+            )?,
+            _ => {}
         }
         Ok(())
     });
@@ -1000,14 +1078,94 @@ fn fault_with_motors_singular_mass_matrix() {
 }
 
 /// Fault 2: a valid model at a finite state with a large rate: `p3 s a2'^2` overflows and
-/// `accel` returns `[-inf, inf]` (rust/model.rs `Model::accel`); there is no error path, so
-/// the Python layer returns it silently. Should be rejected (the Python binding can check the
-/// result and name `x`) or bounded.
+/// `accel` returns `[-inf, inf]` (rust/model.rs `Model::accel`); there was no error path, so
+/// the Python layer returned it silently. `Model::accel` stays the unchecked hot path;
+/// `accel_checked` (and `accel_with`) must refuse it naming `x`, and `accel` must still
+/// give the same bits as `accel_checked` wherever the latter is `Ok`.
 #[test]
-#[ignore = "open fault, issue 5: Model::accel has no error path (rust/model.rs, outside this pass; the Python layer names x)"]
 fn fault_accel_overflows_at_a_finite_state() {
-    let acc = Model::paper().accel(&State::new(0.1, 1e200, 0.0, 0.0), Vec2::zeros());
-    assert!(finite(acc.as_slice()), "accel = {acc:?}");
+    let model = Model::paper();
+    let x = State::new(0.1, 1e200, 0.0, 0.0);
+    for r in [
+        model.accel_checked(&x, Vec2::zeros()),
+        model.accel_with(&x, Vec2::zeros(), InputKind::Joint),
+    ] {
+        match r {
+            Ok(acc) => assert!(finite(acc.as_slice()), "accel = {acc:?}"),
+            Err(e) => assert_eq!(named(&e).as_deref(), Some("x"), "{e}"),
+        }
+    }
+    // The unchecked formula overflows here: the checked one must not pass that on as Ok.
+    assert!(!finite(model.accel(&x, Vec2::zeros()).as_slice()));
+    // An input that alone overflows the accelerations is named as the input.
+    let x = State::new(0.1, 0.0, 0.0, 0.0);
+    let huge = Vec2::new(1e308, -1e308);
+    match model.accel_checked(&x, huge) {
+        Err(e) => assert_eq!(named(&e).as_deref(), Some("m"), "{e}"),
+        Ok(acc) => assert!(finite(acc.as_slice()), "accel = {acc:?}"),
+    }
+    match model.accel_with(&x, huge, InputKind::Joint) {
+        Err(e) => assert_eq!(named(&e).as_deref(), Some("u"), "{e}"),
+        Ok(acc) => panic!("t1 - t2 overflows, yet accel_with = {acc:?}"),
+    }
+    // Ok is bit-identical to the hot path.
+    let x = State::new(0.3, -1.2, 2.0, 0.7);
+    let u = Vec2::new(0.4, -0.1);
+    assert_eq!(model.accel_checked(&x, u).unwrap(), model.accel(&x, u));
+    // Non-finite arguments are named with their index.
+    let e = model
+        .accel_checked(&State::new(f64::NAN, 0.0, 0.0, 0.0), u)
+        .unwrap_err();
+    assert!(
+        matches!(&e, Error::InvalidParameter { name, .. } if name == "x[0]"),
+        "{e}"
+    );
+    let e = model
+        .accel_checked(&x, Vec2::new(0.0, f64::INFINITY))
+        .unwrap_err();
+    assert!(
+        matches!(&e, Error::InvalidParameter { name, .. } if name == "m[1]"),
+        "{e}"
+    );
+}
+
+/// Fault 2b: the other dynamics at finite extreme states (same model family as fault 2):
+/// `inverse_dynamics`, the energies and `friction_power` returned inf / NaN. Each must name
+/// `x` (or `acc`); a frictionless joint adds exactly 0 friction power at any finite rate.
+#[test]
+fn fault_dynamics_overflow_at_a_finite_state() {
+    let model = Model::paper().with_friction(0.1, 0.0).unwrap();
+    let fast = State::new(0.1, 1e200, 0.0, -1e200);
+    let name = |e: Error| named(&e).unwrap_or_default();
+    let zero = Vec2::zeros();
+    assert_eq!(
+        name(
+            model
+                .inverse_dynamics(&fast, zero, InputKind::Generalized)
+                .unwrap_err()
+        ),
+        "x"
+    );
+    let rest = State::new(0.1, 0.0, 0.0, 0.0);
+    let big = Model::from_coefficients(4.0, 4.0, 1.0, 1.0, 1.0, 0.0, 0.0).unwrap();
+    let e = big.inverse_dynamics(&rest, Vec2::new(1e308, 1e308), InputKind::Joint);
+    assert_eq!(name(e.unwrap_err()), "acc");
+    assert_eq!(name(model.kinetic_energy(&fast).unwrap_err()), "x");
+    assert_eq!(name(model.energy_checked(&fast).unwrap_err()), "x");
+    assert_eq!(name(model.friction_power(&fast).unwrap_err()), "x");
+    // Joint 2 without friction: w2 - w1 = -inf must not make 0 * inf = NaN.
+    let m = Model::paper().with_friction(0.0, 0.0).unwrap();
+    let opposed = State::new(0.0, 1e308, 0.0, -1e308);
+    assert_eq!(m.friction_power(&opposed), Ok(0.0));
+    // p4, p5 near f64::MAX: the potential energy overflows at the upright state.
+    let heavy = Model::from_coefficients(1.0, 1.0, 0.5, 1e308, 1e308, 0.0, 0.0).unwrap();
+    assert_eq!(
+        name(heavy.potential_energy(&State::zeros()).unwrap_err()),
+        "x"
+    );
+    // Finite where the unchecked sum is finite, and the same value.
+    let x = State::new(0.4, 1.3, -0.7, -0.4);
+    assert_eq!(model.energy_checked(&x), Ok(model.energy(&x)));
 }
 
 /// Fault 3: `c2d_zoh` on `A = [[1e40]], B = [[0]], dt = 1` never returns: nalgebra's `exp`

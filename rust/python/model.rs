@@ -23,26 +23,15 @@ fn state_input(
     Ok((x, u, kind))
 }
 
-/// A result computed from finite arguments that overflowed: an error naming the state,
-/// never a silent inf or NaN.
-fn finite(values: &[f64], x: &State) -> PyResult<()> {
-    if values.iter().all(|v| v.is_finite()) {
-        return Ok(());
-    }
-    Err(to_py_err(crate::Error::invalid(
-        "x",
-        format!("{:?}", x.as_slice()),
-        "a state (and input) for which the result does not overflow",
-    )))
-}
-
 impl PyModel {
-    /// A scalar of the state (an energy, a power), checked to be finite.
-    fn scalar(&self, x: &Bound<'_, PyAny>, f: fn(&RsModel, &State) -> f64) -> PyResult<f64> {
+    /// A scalar of the state (an energy, a power): the core checks `x` and the result.
+    fn scalar(
+        &self,
+        x: &Bound<'_, PyAny>,
+        f: fn(&RsModel, &State) -> crate::Result<f64>,
+    ) -> PyResult<f64> {
         let x = state(x, "x")?;
-        let v = f(&self.inner, &x);
-        finite(&[v], &x)?;
-        Ok(v)
+        f(&self.inner, &x).py()
     }
 }
 
@@ -184,8 +173,7 @@ impl PyModel {
         input: &str,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, u, kind) = state_input(x, u, input)?;
-        let a = self.inner.accel_with(&x, u, kind);
-        finite(a.as_slice(), &x)?;
+        let a = self.inner.accel_with(&x, u, kind).py()?;
         Ok(vec_to_py(py, a.as_slice()))
     }
 
@@ -198,8 +186,7 @@ impl PyModel {
         input: &str,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, u, kind) = state_input(x, u, input)?;
-        let a = self.inner.accel_with(&x, u, kind);
-        finite(a.as_slice(), &x)?;
+        let a = self.inner.accel_with(&x, u, kind).py()?;
         Ok(vec_to_py(py, &[x[1], a[0], x[3], a[1]]))
     }
 
@@ -214,8 +201,7 @@ impl PyModel {
         let kind = input_kind(input)?;
         let x = state(x, "x")?;
         let acc = vec2(acc, "acc")?;
-        let u = self.inner.inverse_dynamics(&x, acc, kind);
-        finite(u.as_slice(), &x)?;
+        let u = self.inner.inverse_dynamics(&x, acc, kind).py()?;
         Ok(vec_to_py(py, u.as_slice()))
     }
 
@@ -245,7 +231,7 @@ impl PyModel {
     }
 
     fn energy(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
-        self.scalar(x, RsModel::energy)
+        self.scalar(x, RsModel::energy_checked)
     }
 
     /// Power that joint friction removes from the links, W (>= 0).
