@@ -348,3 +348,33 @@ def test_no_invalid_input_crashes_the_interpreter():
     )
     assert proc.returncode == 0, (proc.returncode, proc.stdout, proc.stderr)
     assert proc.stdout.strip() == "ok 19"
+
+
+@pytest.mark.parametrize(
+    "build, name",
+    [
+        (lambda: dip.Model.uniform_rods(l1=1e200), "l1"),
+        (lambda: dip.Model.uniform_rods(m1=5.0, m2=5.0, g=1e308), "g"),
+        (lambda: dip.Model.from_links(**{**LINKS, "l1": 1e200}), "l1"),
+        (lambda: dip.Model.from_links(**{**LINKS, "m2": 1e300, "l1": 1e10}), "m2"),
+    ],
+    ids=["rods_l1", "rods_g", "links_l1", "links_m2"],
+)
+def test_overflowing_derived_coefficient_names_the_argument(build, name):
+    """Finite arguments whose derived inertia or coefficient overflows: the error names the
+    argument with the largest share (not a derived I1 or p1), and the bound that keeps the
+    coefficient finite (the Rust core does this, rust/model.rs)."""
+    msg = expect(dip.InvalidParameterError, name, build)
+    assert not re.search(r"\b(I1|I2|p1|p4)\s*=\s*inf", msg), msg
+    assert "below about" in msg, msg
+
+
+def test_dynamics_overflow_names_x():
+    """A finite state whose rates overflow the energies or the friction power raises
+    InvalidParameterError naming x; a joint without friction adds exactly 0 power."""
+    m = dip.Model.paper().with_friction(0.1, 0.0)
+    fast = [0.1, 1e200, 0.0, -1e200]
+    for call in (m.kinetic_energy, m.energy, m.friction_power):
+        expect(dip.InvalidParameterError, "x", call, fast)
+    expect(dip.InvalidParameterError, "x", m.inverse_dynamics, fast, [0.0, 0.0])
+    assert dip.Model.paper().friction_power([0.0, 1e308, 0.0, -1e308]) == 0.0
