@@ -1280,3 +1280,38 @@ fn fault_dlqr_inaccurate_with_tiny_weights() {
         "{s_tiny} vs {s_unit}"
     );
 }
+
+/// Fault 9 (found by `cargo fuzz run simulate`, seed fuzz/seeds/simulate/
+/// fault-pid-tt-below-half-ts): a PID whose default tracking time `tt = sqrt(Ti Td)` is far
+/// below the sample time (`kd = tf = 3.7e-294` gives `tt = 2.4e-149`) with motors that
+/// saturate: the back-calculation `I += ts (applied - wanted) / tt` (rust/pid.rs
+/// `PidState::integrate`) multiplies the windup by `1 - ts/tt` each sample, diverges for
+/// `ts > 2 tt`, and a run that says `Completed` logs `u = NaN`, `voltage = NaN`. rust/pid.rs
+/// (or the simulator's config check) should bound `ts / tt` or refuse `tt < ts / 2` naming
+/// `tt` / `control_dt`; outside this pass's files.
+#[test]
+#[ignore = "open fault, found by fuzzing: PID back-calculation diverges for ts > 2 tt (rust/pid.rs, outside this pass)"]
+fn fault_pid_tracking_diverges_when_ts_exceeds_two_tt() {
+    let mut cfg = SimConfig::new(3.0 * 1.555965631605075e-5, 1.555965631605075e-5);
+    cfg.input = InputKind::Joint;
+    let pid = Pid::new(3.0625, 6309.57344480193, 3.72e-294, 3.72e-294).unwrap();
+    cfg.pid = Some([pid; 2]);
+    cfg.motors = Some([
+        Motor::new(
+            2.704e-4, 0.05346, 0.01718, 0.06095, 1.042e-12, 3.67e-10, 4.831, 69.18,
+        )
+        .unwrap(),
+        Motor::new(0.01472, 42.27, 0.7161, 0.7161, 75.51, 0.3673, 1213.4, 121.3).unwrap(),
+    ]);
+    let x0 = State::new(0.0, 0.0, 0.0, -3.640625);
+    match simulate(&Model::paper(), &x0, &cfg) {
+        Ok(tr) if tr.status == Status::Completed => {
+            assert!(finite(&tr.u) && finite(&tr.voltage), "u = {:?}", tr.u)
+        }
+        Ok(_) => {}
+        Err(e) => assert!(
+            ["tt", "control_dt", "dt", "pid"].contains(&named(&e).unwrap_or_default().as_str()),
+            "{e}"
+        ),
+    }
+}
