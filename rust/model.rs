@@ -9,7 +9,7 @@
 //! Joint 1 friction acts on `a1'`, joint 2 friction on the relative rate `a2' - a1'`.
 //! The model holds no state: every function takes the state it works on.
 
-use crate::error::{check_nonneg, Error, Result};
+use crate::error::{check_finite, check_nonneg, Error, Result};
 use crate::lanes::Real;
 use nalgebra::{Matrix2, Vector2, Vector4};
 
@@ -112,7 +112,7 @@ pub struct LinkParams {
 impl LinkParams {
     /// Two uniform rods (`c = l/2`, `I = m l^2 / 12`), no friction, standard gravity.
     pub fn uniform_rods(m1: f64, m2: f64, l1: f64, l2: f64) -> Self {
-        // An overflowing inertia is reported by Model::from_links under the names given here.
+        // An overflowing inertia is reported by Model::uniform_rods under the names given here.
         LinkParams {
             m1,
             l1,
@@ -269,6 +269,66 @@ fn check_mass_matrix(p1: f64, p2: f64, off: f64) -> Result<()> {
     Ok(())
 }
 
+/// One term `k * prod(value^exponent)` of a derived coefficient, over named caller arguments.
+type Term<'a> = (f64, &'a [(&'static str, f64, i32)]);
+
+/// The error for a derived coefficient `formula` (a sum of `terms`) that overflowed: it names
+/// the argument with the largest share (in decades) of the largest term, shows its value and
+/// the bound below which the coefficient stays finite, the other arguments as given.
+fn overflow_error(formula: &str, terms: &[Term]) -> Error {
+    // In log2, so that a product beyond f64 still compares.
+    let factor_log = |&(_, v, e): &(&str, f64, i32)| f64::from(e) * v.log2();
+    let term_log = |t: &Term| t.0.log2() + t.1.iter().map(factor_log).sum::<f64>();
+    let big = terms
+        .iter()
+        .max_by(|a, b| term_log(a).total_cmp(&term_log(b)))
+        .expect("a coefficient has terms");
+    let &(name, value, _) = big
+        .1
+        .iter()
+        .max_by(|a, b| factor_log(a).total_cmp(&factor_log(b)))
+        .expect("a term has factors");
+    // log2 of the coefficient with `name` set to 2^lv (in every term it enters).
+    let coefficient_log = |lv: f64| {
+        let logs = terms.iter().map(|t| {
+            t.0.log2()
+                + t.1
+                    .iter()
+                    .map(|&(n, v, e)| f64::from(e) * if n == name { lv } else { v.log2() })
+                    .sum::<f64>()
+        });
+        let top = logs.clone().fold(f64::NEG_INFINITY, f64::max);
+        if top == f64::NEG_INFINITY {
+            return top;
+        }
+        top + logs.map(|l| (l - top).exp2()).sum::<f64>().log2()
+    };
+    let max_log = f64::MAX.log2();
+    let bound = if coefficient_log(f64::NEG_INFINITY) > max_log {
+        "(the other parameters overflow it too)".to_owned()
+    } else {
+        // Increasing in the named argument: bisect on its log2.
+        let (mut lo, mut hi) = (-1100.0f64, value.log2().max(-1100.0));
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if coefficient_log(mid) > max_log {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        format!(
+            "{name} below about {:.3e} with the other parameters as given",
+            lo.exp2()
+        )
+    };
+    Error::invalid(
+        name,
+        value,
+        &format!("a finite number >= 0 small enough that {formula} stays finite: {bound}"),
+    )
+}
+
 impl Model {
     /// A model from the lumped coefficients (kg m^2 for `p1..p3`, N m for `p4`, `p5`) and
     /// joint frictions. Rejects non-finite or negative values and a mass matrix
@@ -318,37 +378,122 @@ impl Model {
     }
 
     /// The physically derived model of two rigid links.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming a field of `p` that is not finite and `>= 0`, or,
+    /// for finite fields so large that a lumped coefficient overflows (`l1 = 1e200` makes
+    /// `p1 = I1 + m1 c1^2 + m2 l1^2` infinite), the field with the largest share of it, its
+    /// value and the bound that keeps the coefficient finite;
+    /// [`Error::MassMatrixNotPositiveDefinite`] for a (numerically) singular mass matrix.
     pub fn from_links(p: &LinkParams) -> Result<Self> {
         p.validate()?;
-        let coefficients = [
-            (
-                "m1, c1, I1, m2, l1",
-                p.i1 + p.m1 * p.c1 * p.c1 + p.m2 * p.l1 * p.l1,
-            ),
-            ("m2, c2, I2", p.i2 + p.m2 * p.c2 * p.c2),
-            ("m2, l1, c2", p.m2 * p.l1 * p.c2),
-            ("m1, c1, m2, l1, g", (p.m1 * p.c1 + p.m2 * p.l1) * p.g),
-            ("m2, c2, g", p.m2 * p.c2 * p.g),
-        ];
-        // Name the link parameters, not the derived coefficient the user never gave.
-        for (names, v) in coefficients {
-            if !v.is_finite() {
-                return Err(Error::invalid(
-                    names,
-                    format!("{p:?}"),
-                    "link parameters whose products stay finite (they overflow)",
-                ));
+        Model::from_valid_links(p, |k| {
+            let (i1, c1, m1, m2, l1) = (
+                ("I1", p.i1, 1),
+                ("c1", p.c1, 2),
+                ("m1", p.m1, 1),
+                ("m2", p.m2, 1),
+                ("l1", p.l1, 1),
+            );
+            let (i2, c2, g) = (("I2", p.i2, 1), ("c2", p.c2, 1), ("g", p.g, 1));
+            match k {
+                0 => overflow_error(
+                    "p1 = I1 + m1 c1^2 + m2 l1^2",
+                    &[
+                        (1.0, &[i1]),
+                        (1.0, &[m1, c1]),
+                        (1.0, &[m2, ("l1", p.l1, 2)]),
+                    ],
+                ),
+                1 => overflow_error(
+                    "p2 = I2 + m2 c2^2",
+                    &[(1.0, &[i2]), (1.0, &[m2, ("c2", p.c2, 2)])],
+                ),
+                2 => overflow_error("p3 = m2 l1 c2", &[(1.0, &[m2, l1, c2])]),
+                3 => overflow_error(
+                    "p4 = (m1 c1 + m2 l1) g",
+                    &[(1.0, &[m1, ("c1", p.c1, 1), g]), (1.0, &[m2, l1, g])],
+                ),
+                _ => overflow_error("p5 = m2 c2 g", &[(1.0, &[m2, c2, g])]),
             }
+        })
+    }
+
+    /// [`Model::from_links`] for parameters already checked to be finite and `>= 0` (the
+    /// derived `c`, `I` of [`Model::rods`] may be infinite): `blame(k)` is the error for a
+    /// lumped coefficient `p{k+1}` that overflowed, naming the caller's argument.
+    fn from_valid_links(p: &LinkParams, blame: impl Fn(usize) -> Error) -> Result<Self> {
+        let coefficients = [
+            p.i1 + p.m1 * p.c1 * p.c1 + p.m2 * p.l1 * p.l1,
+            p.i2 + p.m2 * p.c2 * p.c2,
+            p.m2 * p.l1 * p.c2,
+            (p.m1 * p.c1 + p.m2 * p.l1) * p.g,
+            p.m2 * p.c2 * p.g,
+        ];
+        if let Some(k) = coefficients.iter().position(|v| !v.is_finite()) {
+            return Err(blame(k));
         }
-        let [p1, p2, p3, p4, p5] = coefficients.map(|(_, v)| v);
+        let [p1, p2, p3, p4, p5] = coefficients;
         let mut m = Model::from_coefficients(p1, p2, p3, p4, p5, p.b1, p.b2)?;
         m.lengths = Some((p.l1, p.l2));
         Ok(m)
     }
 
     /// Two uniform rods, physically derived (the default model), standard gravity.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `m1`, `m2`, `l1` or `l2`: not finite and `>= 0`, or
+    /// so large that a derived inertia or coefficient overflows (then with the bound);
+    /// [`Error::MassMatrixNotPositiveDefinite`] for a singular mass matrix (`m1 = m2 = 0`).
     pub fn uniform_rods(m1: f64, m2: f64, l1: f64, l2: f64) -> Result<Self> {
-        Model::from_links(&LinkParams::uniform_rods(m1, m2, l1, l2))
+        Model::rods(m1, m2, l1, l2, G_STANDARD, 0.0, 0.0)
+    }
+
+    /// [`Model::uniform_rods`] with gravity and joint frictions (the Python constructor):
+    /// every error names one of these seven arguments.
+    pub(crate) fn rods(
+        m1: f64,
+        m2: f64,
+        l1: f64,
+        l2: f64,
+        g: f64,
+        b1: f64,
+        b2: f64,
+    ) -> Result<Self> {
+        for (name, v) in [
+            ("m1", m1),
+            ("m2", m2),
+            ("l1", l1),
+            ("l2", l2),
+            ("g", g),
+            ("b1", b1),
+            ("b2", b2),
+        ] {
+            check_nonneg(name, v)?;
+        }
+        let p = LinkParams {
+            g,
+            b1,
+            b2,
+            ..LinkParams::uniform_rods(m1, m2, l1, l2)
+        };
+        // In the caller's terms: I1 + m1 c1^2 = m1 l1^2 / 3, I2 + m2 c2^2 = m2 l2^2 / 3 (an
+        // infinite I = m l^2 / 12 makes its coefficient infinite, so it is caught here too).
+        let (m1, m2, g) = (("m1", m1, 1), ("m2", m2, 1), ("g", g, 1));
+        let (l1, l2, l1sq, l2sq) = (("l1", l1, 1), ("l2", l2, 1), ("l1", l1, 2), ("l2", l2, 2));
+        Model::from_valid_links(&p, |k| match k {
+            0 => overflow_error(
+                "p1 = m1 l1^2 / 3 + m2 l1^2",
+                &[(1.0 / 3.0, &[m1, l1sq]), (1.0, &[m2, l1sq])],
+            ),
+            1 => overflow_error("p2 = m2 l2^2 / 3", &[(1.0 / 3.0, &[m2, l2sq])]),
+            2 => overflow_error("p3 = m2 l1 l2 / 2", &[(0.5, &[m2, l1, l2])]),
+            3 => overflow_error(
+                "p4 = (m1 / 2 + m2) l1 g",
+                &[(0.5, &[m1, l1, g]), (1.0, &[m2, l1, g])],
+            ),
+            _ => overflow_error("p5 = m2 l2 g / 2", &[(0.5, &[m2, l2, g])]),
+        })
     }
 
     /// The source paper's model: uniform rods `m1 = m2 = 0.5 kg`, `l1 = l2 = 1 m`,
@@ -453,7 +598,9 @@ impl Model {
     /// Angular accelerations `[a1'', a2'']` for state `x` and generalized torques `m`.
     ///
     /// This is the hot path of the simulator: two sine/cosine pairs, a 2x2 solve by
-    /// Cramer's rule, no allocation.
+    /// Cramer's rule, no allocation. It is **unchecked** for speed: a non-finite `x` or `m`,
+    /// or a finite state so extreme that a term overflows (a rate of 1e200 squared), gives
+    /// inf or NaN. [`Model::accel_checked`] is the same formula with an error path.
     #[inline(always)]
     pub fn accel(&self, x: &State, m: Vec2) -> Vec2 {
         // The crate's own sine/cosine (within 1 ulp of std, the same bits on every machine).
@@ -464,12 +611,50 @@ impl Model {
         Vec2::new(a1, a2)
     }
 
-    /// Accelerations for an input of the given kind.
-    pub fn accel_with(&self, x: &State, u: Vec2, kind: InputKind) -> Vec2 {
-        self.accel(x, kind.to_generalized(u))
+    /// [`Model::accel`] with its arguments and result checked: the same bits where it is
+    /// finite, else an error.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `x[i]` or `m[i]` if it is not finite; naming `x`
+    /// if the accelerations overflow at this state even without input, else `m` (the
+    /// torques alone overflow them).
+    pub fn accel_checked(&self, x: &State, m: Vec2) -> Result<Vec2> {
+        self.accel_or_blame(x, m, "m", m)
     }
 
-    /// The state derivative `x' = f(x, m)` for generalized torques `m`.
+    /// Accelerations for an input of the given kind.
+    ///
+    /// # Errors
+    /// As [`Model::accel_checked`], with the input named `u` (joint torques whose difference
+    /// `t1 - t2` overflows are blamed on `u` too).
+    pub fn accel_with(&self, x: &State, u: Vec2, kind: InputKind) -> Result<Vec2> {
+        self.accel_or_blame(x, kind.to_generalized(u), "u", u)
+    }
+
+    /// `accel(x, m)` checked; `given` (named `input`) is the caller's input that `m` came from.
+    fn accel_or_blame(&self, x: &State, m: Vec2, input: &str, given: Vec2) -> Result<Vec2> {
+        check_finite("x", x.as_slice())?;
+        check_finite(input, given.as_slice())?;
+        let a = self.accel(x, m);
+        if all_finite(a.as_slice()) {
+            return Ok(a);
+        }
+        Err(if all_finite(self.accel(x, Vec2::zeros()).as_slice()) {
+            Error::invalid(
+                input,
+                format!("{:?}", given.as_slice()),
+                "an input whose accelerations at this state are finite (these overflow)",
+            )
+        } else {
+            blame_state(
+                x,
+                "a state at which the accelerations are finite (these overflow)",
+            )
+        })
+    }
+
+    /// The state derivative `x' = f(x, m)` for generalized torques `m`: the simulator's hot
+    /// path, unchecked like [`Model::accel`].
     #[inline(always)]
     pub fn deriv(&self, x: &State, m: Vec2) -> State {
         let a = self.accel(x, m);
@@ -477,7 +662,31 @@ impl Model {
     }
 
     /// Inverse dynamics: the input of kind `kind` that produces accelerations `acc` at `x`.
-    pub fn inverse_dynamics(&self, x: &State, acc: Vec2, kind: InputKind) -> Vec2 {
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `x[i]` or `acc[i]` if it is not finite; naming `x`
+    /// if the input overflows even for zero accelerations (the rate and gravity terms), else
+    /// `acc`.
+    pub fn inverse_dynamics(&self, x: &State, acc: Vec2, kind: InputKind) -> Result<Vec2> {
+        check_finite("x", x.as_slice())?;
+        check_finite("acc", acc.as_slice())?;
+        let u = self.inverse_dynamics_unchecked(x, acc, kind);
+        if all_finite(u.as_slice()) {
+            return Ok(u);
+        }
+        let at_rest = self.inverse_dynamics_unchecked(x, Vec2::zeros(), kind);
+        Err(if all_finite(at_rest.as_slice()) {
+            Error::invalid(
+                "acc",
+                format!("{:?}", acc.as_slice()),
+                "accelerations whose input at this state is finite (it overflows)",
+            )
+        } else {
+            blame_state(x, "a state at which the input is finite (it overflows)")
+        })
+    }
+
+    fn inverse_dynamics_unchecked(&self, x: &State, acc: Vec2, kind: InputKind) -> Vec2 {
         let (s1, s2, s12) = (x[0].sin(), x[2].sin(), (x[0] - x[2]).sin());
         let m = self.mass_matrix(x[0], x[2]) * acc - self.bias(x, s1, s2, s12);
         kind.from_generalized(m)
@@ -493,27 +702,88 @@ impl Model {
     }
 
     /// Kinetic energy, J.
-    pub fn kinetic_energy(&self, x: &State) -> f64 {
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `x[i]` if it is not finite, or `x` if the rates are
+    /// so large that the energy overflows.
+    pub fn kinetic_energy(&self, x: &State) -> Result<f64> {
+        check_finite("x", x.as_slice())?;
+        finite_or_blame(self.kinetic_unchecked(x), x, "kinetic energy")
+    }
+
+    /// Potential energy, J, zero with both centres of mass at the pivot height.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `x[i]` if it is not finite, or `x` if the energy
+    /// overflows there (`p4 cos a1 + p5 cos a2` beyond f64, possible only for `p4`, `p5`
+    /// near `f64::MAX`).
+    pub fn potential_energy(&self, x: &State) -> Result<f64> {
+        check_finite("x", x.as_slice())?;
+        finite_or_blame(self.potential_unchecked(x), x, "potential energy")
+    }
+
+    /// Total energy (kinetic + potential), J: **unchecked** (inf or NaN where the energy
+    /// overflows or `x` is not finite), a quick diagnostic for the simulator's own tests.
+    /// [`Model::energy_checked`] has the error path.
+    pub fn energy(&self, x: &State) -> f64 {
+        self.kinetic_unchecked(x) + self.potential_unchecked(x)
+    }
+
+    /// [`Model::energy`] checked: the same value where it is finite.
+    ///
+    /// # Errors
+    /// As [`Model::kinetic_energy`] and [`Model::potential_energy`], and naming `x` if
+    /// their sum overflows.
+    pub fn energy_checked(&self, x: &State) -> Result<f64> {
+        let e = self.kinetic_energy(x)? + self.potential_energy(x)?;
+        finite_or_blame(e, x, "energy")
+    }
+
+    fn kinetic_unchecked(&self, x: &State) -> f64 {
         let (w1, w2) = (x[1], x[3]);
         0.5 * self.p1 * w1 * w1
             + 0.5 * self.p2 * w2 * w2
             + (self.p3 * (x[0] - x[2]).cos() + self.p6) * w1 * w2
     }
 
-    /// Potential energy, J, zero with both centres of mass at the pivot height.
-    pub fn potential_energy(&self, x: &State) -> f64 {
+    fn potential_unchecked(&self, x: &State) -> f64 {
         self.p4 * x[0].cos() + self.p5 * x[2].cos()
     }
 
-    /// Total energy (kinetic + potential), J.
-    pub fn energy(&self, x: &State) -> f64 {
-        self.kinetic_energy(x) + self.potential_energy(x)
-    }
-
-    /// Power that friction removes from the links, W (>= 0).
-    pub fn friction_power(&self, x: &State) -> f64 {
+    /// Power that friction removes from the links, W (>= 0). A joint without friction adds
+    /// exactly 0 at any finite rate.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `x[i]` if it is not finite, or `x` if the rates are
+    /// so large that the power overflows.
+    pub fn friction_power(&self, x: &State) -> Result<f64> {
+        check_finite("x", x.as_slice())?;
         let (w1, w2) = (x[1], x[3]);
-        self.b1 * w1 * w1 + self.b2 * (w2 - w1) * (w2 - w1)
+        // `0 * inf` would be NaN where the relative rate w2 - w1 overflows.
+        let viscous = |b: f64, w: f64| if b == 0.0 { 0.0 } else { b * w * w };
+        let p = viscous(self.b1, w1) + viscous(self.b2, w2 - w1);
+        finite_or_blame(p, x, "friction power")
+    }
+}
+
+fn all_finite(v: &[f64]) -> bool {
+    v.iter().all(|v| v.is_finite())
+}
+
+/// An [`Error::InvalidParameter`] naming the state `x` (shown whole).
+fn blame_state(x: &State, expected: &str) -> Error {
+    Error::invalid("x", format!("{:?}", x.as_slice()), expected)
+}
+
+/// `v`, or an error naming `x` when the `what` computed from it overflowed.
+fn finite_or_blame(v: f64, x: &State, what: &str) -> Result<f64> {
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(blame_state(
+            x,
+            &format!("a state at which the {what} is finite (it overflows)"),
+        ))
     }
 }
 
@@ -547,8 +817,8 @@ mod tests {
             let x = State::from_fn(|_, _| 4.0 * lcg(&mut seed) - 2.0);
             let u = Vec2::new(lcg(&mut seed) - 0.5, lcg(&mut seed) - 0.5);
             for kind in [InputKind::Generalized, InputKind::Joint] {
-                let acc = m.accel_with(&x, u, kind);
-                let back = m.inverse_dynamics(&x, acc, kind);
+                let acc = m.accel_with(&x, u, kind).unwrap();
+                let back = m.inverse_dynamics(&x, acc, kind).unwrap();
                 assert!((back - u).abs().max() < 1e-12, "{kind:?}: {back} vs {u}");
             }
         }
@@ -560,7 +830,7 @@ mod tests {
         for kind in [InputKind::Generalized, InputKind::Joint] {
             let u = m.gravity_input(0.3, -0.2, kind);
             let x = State::new(0.3, 0.0, -0.2, 0.0);
-            assert!(m.accel_with(&x, u, kind).abs().max() < 1e-14);
+            assert!(m.accel_with(&x, u, kind).unwrap().abs().max() < 1e-14);
         }
     }
 
@@ -595,6 +865,71 @@ mod tests {
         ));
     }
 
+    /// The bound an overflow error states, parsed back from its message.
+    fn stated_bound(e: &Error) -> f64 {
+        let Error::InvalidParameter { expected, .. } = e else {
+            panic!("{e}")
+        };
+        let tail = expected.split("below about ").nth(1).expect("a bound");
+        tail.split(' ').next().unwrap().parse().unwrap()
+    }
+
+    #[test]
+    fn overflowing_coefficients_name_the_argument_and_a_correct_bound() {
+        // uniform_rods: the inertia m1 l1^2 / 12 (and p1) overflow; l1 is named, not I1 or p1.
+        let e = Model::uniform_rods(0.5, 0.5, 1e200, 1.0).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, value, .. } if name == "l1" && value == "1e200"),
+            "{e}"
+        );
+        let b = stated_bound(&e);
+        let r = Model::uniform_rods(0.5, 0.5, 0.999 * b, 1.0);
+        assert!(r.is_ok(), "{b:e}: {r:?}");
+        assert!(Model::uniform_rods(0.5, 0.5, 1.001 * b, 1.0).is_err());
+        // A huge mass is named when it has the larger share; the frictions and g of rods too.
+        let e = Model::rods(1e300, 0.5, 1e10, 1.0, 9.81, 0.0, 0.0).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "m1"),
+            "{e}"
+        );
+        let e = Model::rods(5.0, 5.0, 1.0, 1.0, 1e308, 0.0, 0.0).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "g"),
+            "{e}"
+        );
+        let b = stated_bound(&e);
+        assert!(Model::rods(5.0, 5.0, 1.0, 1.0, 0.999 * b, 0.0, 0.0).is_ok());
+        // from_links: l1 = 1e200 overflows p1 = I1 + m1 c1^2 + m2 l1^2 through m2 l1^2.
+        let p = LinkParams {
+            l1: 1e200,
+            ..LinkParams::uniform_rods(0.5, 0.5, 1.0, 1.0)
+        };
+        let e = Model::from_links(&p).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "l1"),
+            "{e}"
+        );
+        let b = stated_bound(&e);
+        for (l1, ok) in [(0.999 * b, true), (1.001 * b, false)] {
+            assert_eq!(
+                Model::from_links(&LinkParams { l1, ..p }).is_ok(),
+                ok,
+                "l1 = {l1:e}"
+            );
+        }
+        // A sum of finite terms that overflows: I1 near f64::MAX plus m1 c1^2.
+        let p = LinkParams {
+            i1: 1.5e308,
+            c1: 1e154,
+            ..LinkParams::uniform_rods(0.5, 0.5, 1.0, 1.0)
+        };
+        let e = Model::from_links(&p).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "I1"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn energy_rate_equals_input_power_minus_friction() {
         let m = Model::uniform_rods(0.5, 0.8, 1.0, 0.6)
@@ -606,7 +941,7 @@ mod tests {
         let dx = m.deriv(&x, u);
         let h = 1e-6;
         let de = (m.energy(&(x + dx * h)) - m.energy(&(x - dx * h))) / (2.0 * h);
-        let power = u[0] * x[1] + u[1] * x[3] - m.friction_power(&x);
+        let power = u[0] * x[1] + u[1] * x[3] - m.friction_power(&x).unwrap();
         assert!((de - power).abs() < 1e-7, "{de} vs {power}");
     }
 }

@@ -23,26 +23,15 @@ fn state_input(
     Ok((x, u, kind))
 }
 
-/// A result computed from finite arguments that overflowed: an error naming the state,
-/// never a silent inf or NaN.
-fn finite(values: &[f64], x: &State) -> PyResult<()> {
-    if values.iter().all(|v| v.is_finite()) {
-        return Ok(());
-    }
-    Err(to_py_err(crate::Error::invalid(
-        "x",
-        format!("{:?}", x.as_slice()),
-        "a state (and input) for which the result does not overflow",
-    )))
-}
-
 impl PyModel {
-    /// A scalar of the state (an energy, a power), checked to be finite.
-    fn scalar(&self, x: &Bound<'_, PyAny>, f: fn(&RsModel, &State) -> f64) -> PyResult<f64> {
+    /// A scalar of the state (an energy, a power): the core checks `x` and the result.
+    fn scalar(
+        &self,
+        x: &Bound<'_, PyAny>,
+        f: fn(&RsModel, &State) -> crate::Result<f64>,
+    ) -> PyResult<f64> {
         let x = state(x, "x")?;
-        let v = f(&self.inner, &x);
-        finite(&[v], &x)?;
-        Ok(v)
+        f(&self.inner, &x).py()
     }
 }
 
@@ -77,35 +66,9 @@ impl PyModel {
         b1: f64,
         b2: f64,
     ) -> PyResult<Self> {
-        let given = [
-            ("m1", m1),
-            ("m2", m2),
-            ("l1", l1),
-            ("l2", l2),
-            ("g", g),
-            ("b1", b1),
-            ("b2", b2),
-        ];
-        for (name, v) in given {
-            crate::error::check_nonneg(name, v).py()?;
-        }
-        for (name, v) in [("m1, l1", m1 * l1 * l1), ("m2, l2", m2 * l2 * l2)] {
-            if !v.is_finite() {
-                return Err(to_py_err(crate::Error::invalid(
-                    name,
-                    format!("m l^2 = {v}"),
-                    "a mass and length whose inertia m l^2 / 12 is finite",
-                )));
-            }
-        }
-        let p = LinkParams {
-            g,
-            b1,
-            b2,
-            ..LinkParams::uniform_rods(m1, m2, l1, l2)
-        };
         Ok(PyModel {
-            inner: RsModel::from_links(&p).py()?,
+            // Every error names one of the seven arguments (an overflowing m l^2 included).
+            inner: RsModel::rods(m1, m2, l1, l2, g, b1, b2).py()?,
             label: format!("uniform_rods(m1={m1}, m2={m2}, l1={l1}, l2={l2})"),
         })
     }
@@ -210,8 +173,7 @@ impl PyModel {
         input: &str,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, u, kind) = state_input(x, u, input)?;
-        let a = self.inner.accel_with(&x, u, kind);
-        finite(a.as_slice(), &x)?;
+        let a = self.inner.accel_with(&x, u, kind).py()?;
         Ok(vec_to_py(py, a.as_slice()))
     }
 
@@ -224,8 +186,7 @@ impl PyModel {
         input: &str,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (x, u, kind) = state_input(x, u, input)?;
-        let a = self.inner.accel_with(&x, u, kind);
-        finite(a.as_slice(), &x)?;
+        let a = self.inner.accel_with(&x, u, kind).py()?;
         Ok(vec_to_py(py, &[x[1], a[0], x[3], a[1]]))
     }
 
@@ -240,8 +201,7 @@ impl PyModel {
         let kind = input_kind(input)?;
         let x = state(x, "x")?;
         let acc = vec2(acc, "acc")?;
-        let u = self.inner.inverse_dynamics(&x, acc, kind);
-        finite(u.as_slice(), &x)?;
+        let u = self.inner.inverse_dynamics(&x, acc, kind).py()?;
         Ok(vec_to_py(py, u.as_slice()))
     }
 
@@ -271,7 +231,7 @@ impl PyModel {
     }
 
     fn energy(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
-        self.scalar(x, RsModel::energy)
+        self.scalar(x, RsModel::energy_checked)
     }
 
     /// Power that joint friction removes from the links, W (>= 0).
