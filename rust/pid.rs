@@ -6,7 +6,7 @@
 //! P = kp e
 //! D = tf/(tf + ts) D_prev - kd/(tf + ts) (y - y_prev)     (backward Euler of kd s/(tf s + 1))
 //! u = clamp(P + I + D, -out_max, out_max)
-//! I += ts (ki e + (u_applied - u_wanted) / tt)            (back-calculation)
+//! I += ts (ki e + (u_applied - u_wanted) / max(tt, ts))   (back-calculation)
 //! ```
 //! Differentiating the measurement instead of the error keeps a set-point step from kicking
 //! the output. `u_applied - u_wanted` is what the saturations downstream (output limit,
@@ -152,8 +152,12 @@ impl PidState {
     /// before its clamp) and what was really applied.
     #[inline(always)]
     pub fn integrate(&mut self, pid: &Pid, ts: f64, e: f64, wanted: f64, applied: f64) {
+        // A tracking time below the sample period is taken as the period: the discrete
+        // update I += (ts / tt) (applied - wanted) overshoots for ts > tt and diverges for
+        // ts > 2 tt (found by fuzzing, with a default tt = sqrt(Ti Td) of 1e-149 s); at
+        // tt = ts it bleeds the whole excess in one sample, the fastest it can.
         let tracking = match pid.tt {
-            Some(tt) => (applied - wanted) / tt,
+            Some(tt) => (applied - wanted) / tt.max(ts),
             None => 0.0,
         };
         self.integral += ts * (pid.ki * e + tracking);
@@ -194,6 +198,20 @@ mod tests {
         let without = run(&Pid { tt: None, ..pid });
         assert!(with.abs() < 1.0, "{with}");
         assert!(without > 90.0, "{without}");
+    }
+
+    #[test]
+    fn a_tracking_time_far_below_the_sample_period_does_not_diverge() {
+        // ts / tt = 1e6: the update as written multiplied the windup by 1 - 1e6 per sample.
+        let mut pid = Pid::with_anti_windup(1.0, 10.0, 0.0, 0.0, true, Some(1e-9)).unwrap();
+        pid.out_max = 0.5;
+        let mut s = PidState::default();
+        for _ in 0..1000 {
+            let (u, e) = s.output(&pid, 1e-3, 1.0, 0.0);
+            let wanted = pid.kp * e + s.integral + s.derivative;
+            s.integrate(&pid, 1e-3, e, wanted, u);
+            assert!(s.integral.abs() < 1.0, "{}", s.integral);
+        }
     }
 
     #[test]

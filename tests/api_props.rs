@@ -1284,13 +1284,10 @@ fn fault_dlqr_inaccurate_with_tiny_weights() {
 /// Fault 9 (found by `cargo fuzz run simulate`, seed fuzz/seeds/simulate/
 /// fault-pid-tt-below-half-ts): a PID whose default tracking time `tt = sqrt(Ti Td)` is far
 /// below the sample time (`kd = tf = 3.7e-294` gives `tt = 2.4e-149`) with motors that
-/// saturate: the back-calculation `I += ts (applied - wanted) / tt` (rust/pid.rs
-/// `PidState::integrate`) multiplies the windup by `1 - ts/tt` each sample, diverges for
-/// `ts > 2 tt`, and a run that says `Completed` logs `u = NaN`, `voltage = NaN`. rust/pid.rs
-/// (or the simulator's config check) should bound `ts / tt` or refuse `tt < ts / 2` naming
-/// `tt` / `control_dt`; outside this pass's files.
+/// saturate: the back-calculation `I += ts (applied - wanted) / tt` multiplied the windup by
+/// `1 - ts/tt` each sample, diverged for `ts > 2 tt`, and a run that said `Completed` logged
+/// `u = NaN`. Fixed in rust/pid.rs: a tracking time below the sample period is taken as it.
 #[test]
-#[ignore = "open fault, found by fuzzing: PID back-calculation diverges for ts > 2 tt (rust/pid.rs, outside this pass)"]
 fn fault_pid_tracking_diverges_when_ts_exceeds_two_tt() {
     let mut cfg = SimConfig::new(3.0 * 1.555965631605075e-5, 1.555965631605075e-5);
     cfg.input = InputKind::Joint;

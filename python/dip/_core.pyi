@@ -221,7 +221,8 @@ class Motor:
 class Pid:
     """A sampled PID on one joint angle: derivative on the measurement through the filter
     ``kd s / (tf s + 1)``, back-calculation anti-windup (tracking time ``tt``, default
-    ``sqrt(Ti Td)``), output limit ``out_max``."""
+    ``sqrt(Ti Td)``; a ``tt`` below the controller period acts as the period, which bleeds
+    the excess in one sample), output limit ``out_max``."""
 
     def __init__(
         self,
