@@ -475,6 +475,18 @@ impl<const L: usize> Group<L> {
         for i in 0..self.n {
             if let (true, Some(status)) = (self.active[i], status(i)) {
                 self.record(i, step, s.dt, &x, &u);
+                // `Simulator::unless_input_non_finite`.
+                let finite = lane(&u, i)
+                    .iter()
+                    .chain(&lane(&cmd, i))
+                    .all(|v| v.is_finite());
+                let status = if finite {
+                    status
+                } else {
+                    Status::NonFinite {
+                        t: step as f64 * s.dt,
+                    }
+                };
                 self.finish(i, s, &sum, status, step);
             }
         }

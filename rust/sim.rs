@@ -25,8 +25,9 @@ use nalgebra::{Matrix2x4, SVector};
 pub enum Status {
     /// Reached `t_end`.
     Completed,
-    /// The state became non-finite during the step that started at `t`; the samples end at
-    /// the last finite state.
+    /// The state became non-finite during the step that started at `t`, or the input the
+    /// controller gave at the run's last sample `t` was (no step follows it to show it in
+    /// the state); the samples end at the last finite state.
     NonFinite { t: f64 },
     /// `|a_joint| > angle_limit` at time `t` (joint is 1 or 2).
     AngleLimit { t: f64, joint: u8 },
@@ -264,8 +265,20 @@ fn check(model: &Model, x0: &State, cfg: &SimConfig) -> Result<Checked> {
         }
     }
     if let Some(pid) = &cfg.pid {
+        let ts = control_every as f64 * cfg.dt;
         for p in pid {
             p.validate()?;
+            // The derivative's gain per sample: inf would turn the first sample's 0 into NaN.
+            if !(p.kd / (p.tf + ts)).is_finite() {
+                return Err(Error::invalid(
+                    "kd",
+                    p.kd,
+                    &format!(
+                        "a gain with kd / (tf + control_dt) finite (tf = {}, control_dt = {ts})",
+                        p.tf
+                    ),
+                ));
+            }
         }
     }
     if let Some(motors) = &cfg.motors {
@@ -406,6 +419,19 @@ impl<const N: usize, P: Plant<N>> Simulator<N, P> {
         }
     }
 
+    /// `status`, or [`Status::NonFinite`] if the held input or command is not finite: at a
+    /// run's last sample no step follows to carry a NaN input into the state.
+    fn unless_input_non_finite(&self, status: Status) -> Status {
+        let finite = self.u.iter().chain(self.cmd.iter()).all(|v| v.is_finite());
+        if finite {
+            status
+        } else {
+            Status::NonFinite {
+                t: self.step as f64 * self.dt,
+            }
+        }
+    }
+
     #[inline(always)]
     fn observe<O: Observer<N>>(&mut self, obs: &mut O) {
         let tau = self.plant.joint_torques(&self.x, &self.cmd);
@@ -478,7 +504,8 @@ impl<const N: usize, P: Plant<N>> Simulator<N, P> {
                     self.control();
                 }
                 let t = self.step as f64 * self.dt;
-                self.finish(Status::AngleLimit { t, joint }, obs);
+                let status = self.unless_input_non_finite(Status::AngleLimit { t, joint });
+                self.finish(status, obs);
                 return true;
             }
         }
@@ -486,7 +513,8 @@ impl<const N: usize, P: Plant<N>> Simulator<N, P> {
             if self.step == self.next_control {
                 self.control();
             }
-            self.finish(Status::Completed, obs);
+            let status = self.unless_input_non_finite(Status::Completed);
+            self.finish(status, obs);
             return true;
         }
         false
@@ -679,6 +707,29 @@ mod tests {
             .chunks(2)
             .all(|u| u[0].abs() <= 0.5 && u[1].abs() <= 0.25));
         assert!(traj.u.chunks(2).any(|u| u[0].abs() == 0.5));
+    }
+
+    #[test]
+    fn a_non_finite_input_at_the_last_sample_is_not_a_completed_run() {
+        // Found by fuzzing: with no step after the last sample, a NaN or infinite input
+        // there never reached the state, and the run said "completed".
+        let m = Model::paper();
+        let mut cfg = SimConfig::new(0.0, 1e-3);
+        cfg.k = Some(Matrix2x4::from_element(1e308));
+        let tr = simulate(&m, &State::new(10.0, 0.0, 0.0, 0.0), &cfg).unwrap();
+        assert_eq!(tr.status, Status::NonFinite { t: 0.0 });
+        assert!(tr.x.iter().all(|v| v.is_finite()) && !tr.u[0].is_finite());
+        // The same run over a step stops in that step, at the same sample.
+        cfg.t_end = 1e-3;
+        let tr = simulate(&m, &State::new(10.0, 0.0, 0.0, 0.0), &cfg).unwrap();
+        assert_eq!((tr.status, tr.steps), (Status::NonFinite { t: 0.0 }, 0));
+        // A derivative gain whose per-sample factor kd / (tf + control_dt) overflows.
+        let mut cfg = SimConfig::new(0.0, 1e-5);
+        cfg.pid = Some([Pid::new(1e-300, 0.0, f64::MAX, 0.0).unwrap(); 2]);
+        match Simulator::new(&m, &State::zeros(), &cfg) {
+            Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, "kd"),
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

@@ -1336,6 +1336,40 @@ mod tests {
     }
 
     #[test]
+    fn a_non_finite_last_input_ends_a_lane_as_it_ends_a_run() {
+        let model = Model::paper();
+        let huge = Matrix2x4::from_element(1e308);
+        let x0s = vec![
+            State::new(0.1, 0.0, 0.0, 0.0),
+            State::new(10.0, 0.0, 0.0, 0.0),
+        ];
+        for t_end in [0.0, 2e-3] {
+            let mut base = SimConfig::new(t_end, 1e-3);
+            base.angle_limit = Some(5.0);
+            let mut spec = BatchSpec::new(model, State::zeros(), base.clone());
+            spec.x0 = Swept::new("x0", vec![2, 1], x0s.clone()).unwrap();
+            spec.k = Some(Swept::new("K", vec![2], vec![lqr_k(&model), huge]).unwrap());
+            for simd in [Simd::Off, Simd::Auto] {
+                spec.simd = simd;
+                let out = Batch::new(spec.clone()).unwrap().run(Some(1)).unwrap();
+                for (i, o) in out.iter().enumerate() {
+                    let mut cfg = base.clone();
+                    cfg.k = Some([lqr_k(&model), huge][i % 2]);
+                    same(
+                        o,
+                        &from_log(&model, &x0s[i / 2], &cfg, DEFAULT_Q, DEFAULT_R, 1e-3),
+                    );
+                }
+                // x0 = 10 rad under the huge gain: the first input overflows; the run ends there.
+                assert!(
+                    matches!(out[3].status, Status::NonFinite { t } if t == 0.0),
+                    "{simd:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn thread_count_does_not_change_a_bit() {
         let mut base = SimConfig::new(1.0, 1e-3);
         base.angle_limit = Some(1.5);
