@@ -25,6 +25,47 @@ pub fn state_feedback<T: Real>(k: [[T; 4]; 2], u_ref: (T, T), e: [T; 4]) -> (T, 
     (u_ref.0 - row(k[0]), u_ref.1 - row(k[1]))
 }
 
+/// The PID loops' part of a sample, before the saturations: adds each loop's limited output
+/// to `u` and returns `(wanted, output, error)` per loop (see [`pid_integrate`]). Generic,
+/// so that the lock-step batch runs the operations of [`Controller::update`].
+#[inline(always)]
+pub fn pid_outputs<T: Real>(
+    pid: &[Pid; 2],
+    state: &mut [PidState<T>; 2],
+    ts: f64,
+    x_ref: &[T; 4],
+    x: &[T; 4],
+    u: &mut [T; 2],
+) -> [(T, T, T); 2] {
+    let mut out = [(u[0], u[0], u[0]); 2];
+    for j in 0..2 {
+        let (o, e) = state[j].output(&pid[j], ts, x_ref[2 * j], x[2 * j]);
+        let wanted = T::splat(pid[j].kp) * e + state[j].integral + state[j].derivative;
+        u[j] = u[j] + o;
+        out[j] = (wanted, o, e);
+    }
+    out
+}
+
+/// The PID loops' back-calculation after the saturations: each loop really got its output
+/// less what came off downstream, `out + (delivered - wanted)` (`wanted`: the summed input
+/// before the saturations).
+#[inline(always)]
+pub fn pid_integrate<T: Real>(
+    pid: &[Pid; 2],
+    state: &mut [PidState<T>; 2],
+    ts: f64,
+    pid_out: &[(T, T, T); 2],
+    wanted: &[T; 2],
+    delivered: &[T; 2],
+) {
+    for j in 0..2 {
+        let (pid_wanted, out, e) = pid_out[j];
+        let applied = out + (delivered[j] - wanted[j]);
+        state[j].integrate(&pid[j], ts, e, pid_wanted, applied);
+    }
+}
+
 /// A validated controller with its running state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Controller {
@@ -90,29 +131,30 @@ impl Controller {
             }
             None => self.u_ref,
         };
-        let mut pid_out = [(0.0, 0.0, 0.0); 2];
-        if let Some(pid) = &self.pid {
-            for j in 0..2 {
-                let (r, y) = (self.x_ref[2 * j], xm[2 * j]);
-                let (out, e) = self.pid_state[j].output(&pid[j], self.ts, r, y);
-                let wanted =
-                    pid[j].kp * e + self.pid_state[j].integral + self.pid_state[j].derivative;
-                u[j] += out;
-                pid_out[j] = (wanted, out, e);
+        let mut uu = [u[0], u[1]];
+        let pid_out = match &self.pid {
+            Some(pid) => {
+                let (r, y) = (self.x_ref.into(), xm.into());
+                pid_outputs(pid, &mut self.pid_state, self.ts, &r, &y, &mut uu)
             }
-        }
-        let wanted = u;
+            None => [(0.0, 0.0, 0.0); 2],
+        };
+        let wanted = uu;
+        u = Vec2::new(uu[0], uu[1]);
         if let Some(lim) = self.u_max {
             u = Vec2::new(u[0].clamp(-lim[0], lim[0]), u[1].clamp(-lim[1], lim[1]));
         }
         let (cmd, delivered) = plant.actuate(x, u, self.input);
         if let Some(pid) = &self.pid {
-            for j in 0..2 {
-                let (pid_wanted, out, e) = pid_out[j];
-                // What this loop really got: its clamped output less what came off downstream.
-                let applied = out + (delivered[j] - wanted[j]);
-                self.pid_state[j].integrate(&pid[j], self.ts, e, pid_wanted, applied);
-            }
+            let delivered = [delivered[0], delivered[1]];
+            pid_integrate(
+                pid,
+                &mut self.pid_state,
+                self.ts,
+                &pid_out,
+                &wanted,
+                &delivered,
+            );
         }
         (cmd, delivered)
     }

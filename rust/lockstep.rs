@@ -2,10 +2,10 @@
 //! instruction set chosen at run time: AVX-512, AVX2 or SSE2, so that one wheel is fast on
 //! every x86-64 CPU.
 //!
-//! It covers the runs that share one step schedule and hold no state besides the plant's:
-//! bare links (no motors), LQR state feedback with an optional saturation, no PID. Such a
-//! group's runs differ in their links, initial state, gain, reference input and weights.
-//! The batch ([`crate::sweep`]) sends every other run through the one-run simulator.
+//! It covers the runs that share one step schedule: bare links (no motors), LQR state
+//! feedback with an optional saturation and the batch's PID loops, if any. Such a group's
+//! runs differ in their links, initial state, gain, reference input and weights. The batch
+//! ([`crate::sweep`]) sends runs with motors through the one-run simulator.
 //!
 //! Each lane does the operations `Simulator::advance_observed` does for its run, in the same order,
 //! through the same generic formulas ([`crate::model::accel`],
@@ -17,10 +17,11 @@
 //! group's longest run, which costs little in the sweeps this is for, where most runs either
 //! complete or fall at similar times.
 
-use crate::control::state_feedback;
+use crate::control::{pid_integrate, pid_outputs, state_feedback};
 use crate::fastmath::sin_cos_lanes;
 use crate::lanes::{Lanes, Real};
 use crate::model::{accel, InputKind, Lumped, Model, State, Vec2};
+use crate::pid::{Pid, PidState};
 use crate::sim::Status;
 use crate::sweep::{cost_term, sq_norm, Log, Outcome};
 use nalgebra::Matrix2x4;
@@ -99,6 +100,9 @@ pub(crate) struct Schedule {
     pub x_ref: State,
     pub u_max: Option<Vec2>,
     pub input: InputKind,
+    /// The PID loops every run shares, and the controller period they integrate over.
+    pub pid: Option<[Pid; 2]>,
+    pub ts: f64,
     /// `settle_tol²`.
     pub tol2: f64,
     pub log_every: Option<usize>,
@@ -187,6 +191,7 @@ struct Group<const L: usize> {
     x: State4<L>,
     cmd: Pair<L>,
     u: Pair<L>,
+    pid: [PidState<Lanes<L>>; 2],
     sum: Summary<L>,
     active: [bool; L],
     logs: Vec<Option<Log>>,
@@ -225,6 +230,7 @@ impl<const L: usize> Group<L> {
             gains: runs.iter().map(|l| l.k).collect(),
             x: std::array::from_fn(|j| v(&|l| l.x0[j])),
             cmd: [Lanes::splat(0.0); 2],
+            pid: [PidState::zero(); 2],
             u: std::array::from_fn(|j| v(&|l| l.u_ref[j])),
             sum: Summary {
                 peak_angle: [Lanes::splat(0.0); 2],
@@ -247,11 +253,22 @@ impl<const L: usize> Group<L> {
         }
     }
 
-    /// `Controller::update` for bare links without PID: `(command, delivered input)`.
+    /// `Controller::update` for bare links, with the PID loops' state `pid`:
+    /// `(command, delivered input)`.
     #[inline(always)]
-    fn control(&self, s: &Schedule, x: &State4<L>) -> (Pair<L>, Pair<L>) {
+    fn control(
+        &self,
+        s: &Schedule,
+        x: &State4<L>,
+        pid: &mut [PidState<Lanes<L>>; 2],
+    ) -> (Pair<L>, Pair<L>) {
         let e = sub4(x, &self.x_ref);
-        let (mut u1, mut u2) = state_feedback(self.k, (self.u_ref[0], self.u_ref[1]), e);
+        let (u1, u2) = state_feedback(self.k, (self.u_ref[0], self.u_ref[1]), e);
+        let mut wanted = [u1, u2];
+        let pid_out = s
+            .pid
+            .map(|gains| pid_outputs(&gains, pid, s.ts, &self.x_ref, x, &mut wanted));
+        let [mut u1, mut u2] = wanted;
         if let Some(lim) = self.u_max {
             u1 = u1.clamp_sym(lim[0]);
             u2 = u2.clamp_sym(lim[1]);
@@ -261,7 +278,19 @@ impl<const L: usize> Group<L> {
             InputKind::Generalized => [u1, u2],
             InputKind::Joint => [u1 - u2, u2],
         };
+        if let (Some(gains), Some(out)) = (&s.pid, &pid_out) {
+            pid_integrate(gains, pid, s.ts, out, &wanted, &[u1, u2]);
+        }
         (cmd, [u1, u2])
+    }
+
+    /// `control` on the group's own PID state.
+    #[inline(always)]
+    fn control_step(&mut self, s: &Schedule) -> (Pair<L>, Pair<L>) {
+        let mut pid = self.pid;
+        let out = self.control(s, &self.x, &mut pid);
+        self.pid = pid;
+        out
     }
 
     /// `RigidPlant::deriv`.
@@ -368,12 +397,14 @@ impl<const L: usize> Group<L> {
         for i in 0..L {
             if !self.active[i] {
                 for j in 0..4 {
-                    self.x[j].0[i] = 0.0;
+                    // At the reference angles, so that the PID loops see no error.
+                    self.x[j].0[i] = if j % 2 == 0 { self.x_ref[j].0[i] } else { 0.0 };
                     self.k[0][j].0[i] = 0.0;
                     self.k[1][j].0[i] = 0.0;
                 }
                 for j in 0..2 {
                     (self.u_ref[j].0[i], self.u[j].0[i], self.cmd[j].0[i]) = (0.0, 0.0, 0.0);
+                    self.pid[j].park_lane(i, self.x_ref[2 * j].0[i]);
                 }
                 (self.p.p4.0[i], self.p.p5.0[i]) = (0.0, 0.0);
             }
@@ -398,7 +429,7 @@ impl<const L: usize> Group<L> {
                 return self.out;
             }
             if step == next_control {
-                (self.cmd, self.u) = self.control(s, &self.x);
+                (self.cmd, self.u) = self.control_step(s);
                 next_control += s.control_every;
             }
             let mut sum = self.sum;
@@ -465,7 +496,9 @@ impl<const L: usize> Group<L> {
         status: impl Fn(usize) -> Option<Status>,
     ) {
         let (cmd, u) = if control_due {
-            self.control(s, &self.x)
+            // On a copy of the PID state: the lanes that go on take their own update.
+            let mut pid = self.pid;
+            self.control(s, &self.x, &mut pid)
         } else {
             (self.cmd, self.u)
         };

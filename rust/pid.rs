@@ -14,6 +14,7 @@
 //! letting it wind up while the actuator is saturated.
 
 use crate::error::{check_nonneg, check_positive, Error, Result};
+use crate::lanes::{Lanes, Real};
 
 /// Gains and limits of one PID loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -126,41 +127,71 @@ impl Pid {
     }
 }
 
-/// The running state of one loop.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct PidState {
-    pub integral: f64,
-    pub derivative: f64,
-    y_prev: Option<f64>,
+/// The running state of one loop: one run (`T = f64`) or one lane per run (the lock-step
+/// batch), with the same operations either way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PidState<T = f64> {
+    pub integral: T,
+    pub derivative: T,
+    /// The previous measurement; `None` before the first sample (every lane of a group
+    /// samples together, so one flag serves them all).
+    y_prev: Option<T>,
 }
 
-impl PidState {
+impl Default for PidState<f64> {
+    fn default() -> Self {
+        PidState::zero()
+    }
+}
+
+impl<T: Real> PidState<T> {
+    /// Before the first sample.
+    pub fn zero() -> Self {
+        PidState {
+            integral: T::splat(0.0),
+            derivative: T::splat(0.0),
+            y_prev: None,
+        }
+    }
+
     /// The wanted output at this sample (before anything downstream saturates), the output
     /// after the PID's own limit, and the error.
     #[inline(always)]
-    pub fn output(&mut self, pid: &Pid, ts: f64, r: f64, y: f64) -> (f64, f64) {
+    pub fn output(&mut self, pid: &Pid, ts: f64, r: T, y: T) -> (T, T) {
         let e = r - y;
         let dy = y - self.y_prev.unwrap_or(y);
         self.y_prev = Some(y);
-        let a = pid.tf / (pid.tf + ts);
-        self.derivative = a * self.derivative - pid.kd / (pid.tf + ts) * dy;
-        let u = pid.kp * e + self.integral + self.derivative;
-        (u.clamp(-pid.out_max, pid.out_max), e)
+        let a = T::splat(pid.tf / (pid.tf + ts));
+        self.derivative = a * self.derivative - T::splat(pid.kd / (pid.tf + ts)) * dy;
+        let u = T::splat(pid.kp) * e + self.integral + self.derivative;
+        (u.clamp_sym(T::splat(pid.out_max)), e)
     }
 
     /// Integrates after the sample, given the wanted output `u` (from [`PidState::output`],
     /// before its clamp) and what was really applied.
     #[inline(always)]
-    pub fn integrate(&mut self, pid: &Pid, ts: f64, e: f64, wanted: f64, applied: f64) {
+    pub fn integrate(&mut self, pid: &Pid, ts: f64, e: T, wanted: T, applied: T) {
         // A tracking time below the sample period is taken as the period: the discrete
         // update I += (ts / tt) (applied - wanted) overshoots for ts > tt and diverges for
         // ts > 2 tt (found by fuzzing, with a default tt = sqrt(Ti Td) of 1e-149 s); at
         // tt = ts it bleeds the whole excess in one sample, the fastest it can.
         let tracking = match pid.tt {
-            Some(tt) => (applied - wanted) / tt.max(ts),
-            None => 0.0,
+            Some(tt) => (applied - wanted) / T::splat(tt.max(ts)),
+            None => T::splat(0.0),
         };
-        self.integral += ts * (pid.ki * e + tracking);
+        self.integral = self.integral + T::splat(ts) * (T::splat(pid.ki) * e + tracking);
+    }
+}
+
+impl<const L: usize> PidState<Lanes<L>> {
+    /// Lane `lane` at rest at the measurement `y`: no integral, no derivative, and the next
+    /// sample sees no change (the lock-step batch's frozen lanes).
+    pub(crate) fn park_lane(&mut self, lane: usize, y: f64) {
+        self.integral.0[lane] = 0.0;
+        self.derivative.0[lane] = 0.0;
+        if let Some(prev) = &mut self.y_prev {
+            prev.0[lane] = y;
+        }
     }
 }
 

@@ -10,14 +10,15 @@
 //!
 //! # Same numbers as one by one
 //! Each run is the run [`crate::sim::simulate`] does with the same model, initial state and
-//! [`SimConfig`]: a run that needs the one-run simulator is run by it
-//! ([`crate::sim::Simulator::advance_observed`], which shows the summaries every sample), and
-//! runs of bare links without PID go in lock-step groups (one run per vector lane) through
-//! [`crate::lockstep`], whose lanes do the simulator's operations through the same generic
-//! formulas. A designed `K` is `lqr(A, B, diag(q), diag(r))` on `linearize(links, x_ref)`
-//! (with the motors folded in when there are motors). So every number is bit for bit what a one-by-one run gives, whatever
-//! the number of threads or the instruction set: a run is independent of the others and
-//! rayon only decides which thread runs it.
+//! [`SimConfig`]. A run with motors is run by the one-run simulator
+//! ([`crate::sim::Simulator::advance_observed`], which shows the summaries every sample);
+//! runs of bare links (with or without PID) go in lock-step groups, one run per vector lane,
+//! through [`crate::lockstep`], whose lanes do the simulator's operations through the same
+//! generic formulas. A designed `K` is `lqr(A, B, diag(q), diag(r))` on
+//! `linearize(links, x_ref)` (with the motors folded in when there are motors). So every
+//! number is bit for bit what a one-by-one run gives, whatever the number of threads or the
+//! instruction set: a run is independent of the others and rayon only decides which thread
+//! runs it.
 //!
 //! # Summaries
 //! Over the samples at every plant step `k = 0..=steps` (what `simulate` logs with
@@ -155,7 +156,7 @@ pub struct BatchSpec {
     pub simd: Simd,
 }
 
-/// Whether a batch runs its eligible runs (bare links, no PID) in lock-step groups.
+/// Whether a batch runs its eligible runs (bare links, no motors) in lock-step groups.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Simd {
     /// The widest instruction set of this CPU ([`Isa::detect`]).
@@ -773,7 +774,7 @@ impl Batch {
     }
 
     /// The plans cut into what one thread runs at a time: lock-step groups of consecutive
-    /// runs that can share lanes (bare links, no PID, the same controller period), and
+    /// runs that can share lanes (bare links, no motors, the same controller period), and
     /// single runs, in run order.
     fn work_items(&self, plans: Vec<Plan>) -> Vec<Work> {
         let Some(isa) = self.isa else {
@@ -781,7 +782,7 @@ impl Batch {
         };
         let mut work = Vec::new();
         for p in plans {
-            if p.cfg.motors.is_some() || p.cfg.pid.is_some() {
+            if p.cfg.motors.is_some() {
                 work.push(Work::One(Box::new(p)));
                 continue;
             }
@@ -807,6 +808,8 @@ impl Batch {
             x_ref: c.x_ref,
             u_max: c.u_max,
             input: c.input,
+            pid: c.pid,
+            ts: c.ts,
             tol2: self.spec.settle_tol * self.spec.settle_tol,
             log_every: self.spec.log_every,
             samples: self.samples(),
@@ -1266,10 +1269,24 @@ mod tests {
 
     #[test]
     fn lock_step_groups_equal_simulate_on_every_instruction_set() {
-        // Runs that complete, settle, fall past the angle limit at different times, saturate,
-        // and one whose gain makes the state overflow (non-finite), over several models, in
-        // joint input, with a controller slower than the plant and a log.
+        lock_step_case(None);
+    }
+
+    #[test]
+    fn lock_step_groups_with_pid_equal_simulate_on_every_instruction_set() {
+        // An output limit and the default anti-windup: both back-calculation paths.
+        let mut pid = Pid::new(3.0, 2.0, 0.4, 0.02).unwrap();
+        pid.out_max = 1.5;
+        lock_step_case(Some([pid, Pid::new(1.0, 4.0, 0.0, 0.0).unwrap()]));
+    }
+
+    /// Runs that complete, settle, fall past the angle limit at different times, saturate,
+    /// and one whose gain makes the state overflow (non-finite), over several models, in
+    /// joint input, with a controller slower than the plant and a log: the same bits from
+    /// every path.
+    fn lock_step_case(pid: Option<[Pid; 2]>) {
         let mut base = SimConfig::new(1.5, 1e-3);
+        base.pid = pid;
         base.angle_limit = Some(1.0);
         base.u_max = Some(Vec2::new(2.0, f64::INFINITY));
         base.control_dt = Some(2e-3);

@@ -463,11 +463,19 @@ def test_cli_sweep_roa_writes_the_map_and_refuses_to_overwrite(tmp_path):
 _finite = {"allow_nan": False, "allow_infinity": False}
 
 
+_LANE_PIDS = [
+    None,
+    (dip.Pid(3.0, 2.0, 0.4, 0.02, out_max=1.5), dip.Pid(1.0, 4.0)),
+    (dip.Pid(0.5, 8.0, anti_windup=False), dip.Pid(0.0, 3.0, tt=1e-6)),
+]
+
+
 @st.composite
 def _lane_batches(draw):
     """Small random batches of bare-link LQR runs: 1 to 19 runs (groups left part full),
     random rods, starts from upright to falling, gains from tame to overflowing, with and
-    without saturation, angle limit, joint input, a slower controller and a log."""
+    without saturation, angle limit, joint input, a slower controller, PID loops (limited,
+    without anti-windup, a tracking time below the sample period) and a log."""
     n = draw(st.integers(1, 19))
     dt = draw(st.sampled_from([1e-3, 5e-4, 2e-3]))
     lengths = st.floats(0.2, 2.0, **_finite)
@@ -487,6 +495,7 @@ def _lane_batches(draw):
         "input": draw(st.sampled_from(["generalized", "joint"])),
         "log_every": draw(st.sampled_from([None, 1, 7, 50])),
         "x_ref": draw(st.sampled_from([None, [0.05, 0.0, -0.03, 0.0]])),
+        "pid": draw(st.sampled_from(_LANE_PIDS)),
     }
     return m1, l1, x0, scale, kw
 
