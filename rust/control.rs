@@ -37,14 +37,13 @@ pub fn pid_outputs<T: Real>(
     x: &[T; 4],
     u: &mut [T; 2],
 ) -> [(T, T, T); 2] {
-    let mut out = [(u[0], u[0], u[0]); 2];
-    for j in 0..2 {
+    let mut sample = |j: usize| {
         let (o, e) = state[j].output(&pid[j], ts, x_ref[2 * j], x[2 * j]);
         let wanted = T::splat(pid[j].kp) * e + state[j].integral + state[j].derivative;
         u[j] = u[j] + o;
-        out[j] = (wanted, o, e);
-    }
-    out
+        (wanted, o, e)
+    };
+    [sample(0), sample(1)]
 }
 
 /// The PID loops' back-calculation after the saturations: each loop really got its output

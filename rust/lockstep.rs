@@ -22,7 +22,7 @@ use crate::fastmath::sin_cos_lanes;
 use crate::lanes::{Lanes, Real};
 use crate::model::{accel, InputKind, Lumped, Model, State, Vec2};
 use crate::pid::{Pid, PidState};
-use crate::sim::Status;
+use crate::sim::{unless_non_finite, Status};
 use crate::sweep::{cost_term, sq_norm, Log, Outcome};
 use nalgebra::Matrix2x4;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -508,18 +508,9 @@ impl<const L: usize> Group<L> {
         for i in 0..self.n {
             if let (true, Some(status)) = (self.active[i], status(i)) {
                 self.record(i, step, s.dt, &x, &u);
-                // `Simulator::unless_input_non_finite`.
-                let finite = lane(&u, i)
-                    .iter()
-                    .chain(&lane(&cmd, i))
-                    .all(|v| v.is_finite());
-                let status = if finite {
-                    status
-                } else {
-                    Status::NonFinite {
-                        t: step as f64 * s.dt,
-                    }
-                };
+                let (ui, ci) = (lane(&u, i), lane(&cmd, i));
+                let t = step as f64 * s.dt;
+                let status = unless_non_finite(status, ui.iter().chain(&ci), t);
                 self.finish(i, s, &sum, status, step);
             }
         }

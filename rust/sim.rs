@@ -165,6 +165,20 @@ impl Trajectory {
     }
 }
 
+/// `status`, or [`Status::NonFinite`] at `t` if one of `inputs` (the held input and command
+/// of a run's last sample) is not finite.
+pub(crate) fn unless_non_finite<'a>(
+    status: Status,
+    mut inputs: impl Iterator<Item = &'a f64>,
+    t: f64,
+) -> Status {
+    if inputs.all(|v| v.is_finite()) {
+        status
+    } else {
+        Status::NonFinite { t }
+    }
+}
+
 /// What a caller watches of a run, step by step ([`Simulator::advance_observed`]): every
 /// sample, and which of them began a step that was taken.
 pub trait Observer<const N: usize> {
@@ -422,14 +436,8 @@ impl<const N: usize, P: Plant<N>> Simulator<N, P> {
     /// `status`, or [`Status::NonFinite`] if the held input or command is not finite: at a
     /// run's last sample no step follows to carry a NaN input into the state.
     fn unless_input_non_finite(&self, status: Status) -> Status {
-        let finite = self.u.iter().chain(self.cmd.iter()).all(|v| v.is_finite());
-        if finite {
-            status
-        } else {
-            Status::NonFinite {
-                t: self.step as f64 * self.dt,
-            }
-        }
+        let t = self.step as f64 * self.dt;
+        unless_non_finite(status, self.u.iter().chain(self.cmd.iter()), t)
     }
 
     #[inline(always)]

@@ -111,19 +111,7 @@ pub(crate) fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<u
     Ok((shape, values))
 }
 
-pub(crate) fn shape_str(shape: &[usize]) -> String {
-    match shape {
-        [n] => format!("({n},)"),
-        _ => format!(
-            "({})",
-            shape
-                .iter()
-                .map(|s| s.to_string())
-                .collect::<Vec<_>>()
-                .join(", ")
-        ),
-    }
-}
+pub(crate) use crate::sweep::shape_text;
 
 pub(crate) fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
     let (shape, v) = float_array(obj, name)?;
@@ -131,7 +119,7 @@ pub(crate) fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyRe
         return Err(to_py_err(Error::shape(
             name,
             format!("({N},)"),
-            shape_str(&shape),
+            shape_text(&shape),
         )));
     }
     // Every fixed-size vector argument (a state, an input, weights) must be finite; limits
@@ -150,6 +138,20 @@ pub(crate) fn vec2(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec2> {
     Ok(Vec2::from(vector::<2>(obj, name)?))
 }
 
+/// A symmetric input limit: a scalar for both inputs, or one per input.
+pub(crate) fn input_limit(obj: &Bound<'_, PyAny>) -> PyResult<Vec2> {
+    let (shape, v) = float_array(obj, "u_max")?;
+    match shape.as_slice() {
+        [] => Ok(Vec2::new(v[0], v[0])),
+        [2] => Ok(Vec2::new(v[0], v[1])),
+        _ => Err(to_py_err(Error::shape(
+            "u_max",
+            "a scalar or (2,)",
+            shape_text(&shape),
+        ))),
+    }
+}
+
 /// A 2-D array as a matrix; `rows`/`cols` of `None` accept any size.
 pub(crate) fn matrix(
     obj: &Bound<'_, PyAny>,
@@ -166,7 +168,7 @@ pub(crate) fn matrix(
         return Err(to_py_err(Error::shape(
             name,
             format!("({}, {})", dim(rows, "rows"), dim(cols, "cols")),
-            shape_str(&shape),
+            shape_text(&shape),
         )));
     }
     Ok(DMatrix::from_row_slice(shape[0], shape[1], &v))

@@ -4,7 +4,7 @@ use super::actuators::{motor_pair, pid_pair};
 use super::convert::*;
 use super::model::PyModel;
 use crate::error::Error;
-use crate::model::{InputKind, Vec2};
+use crate::model::InputKind;
 use crate::sim::{simulate_with, SimConfig, Status};
 use nalgebra::Matrix2x4;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
@@ -117,23 +117,7 @@ pub(crate) fn py_simulate(
         cfg.x_ref = state(x, "x_ref")?;
     }
     cfg.u_ref = u_ref.map(|u| vec2(u, "u_ref")).transpose()?;
-    cfg.u_max = match u_max {
-        None => None,
-        Some(obj) => {
-            let (shape, v) = float_array(obj, "u_max")?;
-            match shape.as_slice() {
-                [] => Some(Vec2::new(v[0], v[0])),
-                [2] => Some(Vec2::new(v[0], v[1])),
-                _ => {
-                    return Err(to_py_err(Error::shape(
-                        "u_max",
-                        "a scalar or (2,)",
-                        shape_str(&shape),
-                    )))
-                }
-            }
-        }
-    };
+    cfg.u_max = u_max.map(input_limit).transpose()?;
     cfg.pid = pid.map(pid_pair).transpose()?;
     cfg.motors = motors.map(motor_pair).transpose()?;
     if let Some(i) = i0 {

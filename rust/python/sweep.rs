@@ -120,7 +120,7 @@ fn swept_raw(obj: &Bound<'_, PyAny>, name: &str, core: &[usize]) -> PyResult<Swe
                     .join(", ")
             )
         };
-        return Err(to_py_err(Error::shape(name, want, shape_str(&shape))));
+        return Err(to_py_err(Error::shape(name, want, shape_text(&shape))));
     }
     let nb = nb.expect("checked");
     let size: usize = core.iter().product();
@@ -274,23 +274,7 @@ fn parse_spec(d: &Bound<'_, PyDict>, derived_ok: bool) -> PyResult<BatchSpec> {
         base.x_ref = state(&x, "x_ref")?;
     }
     base.u_ref = get(d, "u_ref")?.map(|u| vec2(&u, "u_ref")).transpose()?;
-    base.u_max = match get(d, "u_max")? {
-        None => None,
-        Some(obj) => {
-            let (shape, v) = float_array(&obj, "u_max")?;
-            match shape.as_slice() {
-                [] => Some(Vec2::new(v[0], v[0])),
-                [2] => Some(Vec2::new(v[0], v[1])),
-                _ => {
-                    return Err(to_py_err(Error::shape(
-                        "u_max",
-                        "a scalar or (2,)",
-                        shape_str(&shape),
-                    )))
-                }
-            }
-        }
-    };
+    base.u_max = get(d, "u_max")?.map(|obj| input_limit(&obj)).transpose()?;
     base.pid = get(d, "pid")?.map(|p| pids_of(&p)).transpose()?;
     base.motors = get(d, "motors")?.map(|m| motors_of(&m)).transpose()?;
     if let Some(i) = get(d, "i0")? {
@@ -652,7 +636,7 @@ fn out_array<'py, T: Element>(
     if arr.shape() != shape || !arr.is_c_contiguous() {
         return Err(bad(format!(
             "{}{}",
-            shape_str(arr.shape()),
+            shape_text(arr.shape()),
             if arr.is_c_contiguous() {
                 ""
             } else {

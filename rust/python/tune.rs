@@ -28,7 +28,7 @@ fn scalar_or_pair(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; 2]> {
         _ => Err(to_py_err(Error::shape(
             name,
             "a scalar or (2,)",
-            shape_str(&shape),
+            shape_text(&shape),
         ))),
     }
 }
