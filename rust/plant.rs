@@ -130,7 +130,9 @@ impl Plant<6> for MotorPlant {
 /// The largest RK4 step that is stable for the plant's own modes at state `x` under
 /// command `cmd`: the Jacobian by central differences, its eigenvalues, and for each decaying
 /// one the RK4 stability boundary along its direction. Growing modes (the pendulum falling)
-/// limit nothing: RK4 follows them at any step that resolves them. Infinite if no mode decays.
+/// limit nothing: RK4 follows them at any step that resolves them. Infinite if no mode decays,
+/// and infinite (no limit known) if the eigenvalues cannot be had: a guard must never refuse a
+/// step it could not evaluate.
 pub fn max_stable_step<const N: usize, P: Plant<N>>(
     plant: &P,
     x: &SVector<f64, N>,
@@ -148,7 +150,7 @@ pub fn max_stable_step<const N: usize, P: Plant<N>>(
     }
     match eigenvalues(&jac) {
         Some(e) => rk4_step_limit(&e),
-        None => 0.0,
+        None => f64::INFINITY,
     }
 }
 
@@ -163,5 +165,16 @@ mod tests {
         let x = State::new(0.35, 0.0, -0.3, 0.0);
         let h = max_stable_step(&p, &x, &Vec2::zeros());
         assert!(h > 0.01 && h.is_finite(), "{h}");
+    }
+
+    #[test]
+    fn step_limit_is_never_zero_where_the_modes_are_slow() {
+        // An undamped Jacobian (+-3.04 real, +-4.05j) on which nalgebra's Schur iteration
+        // gave up: the guard then refused every dt ("<= 0 s").
+        let m = Model::uniform_rods(1.0, 0.5, 1.0, 0.7).unwrap();
+        let p = RigidPlant { model: m };
+        let x = State::new(-0.6, 0.0, -1.6, 0.0);
+        let h = max_stable_step(&p, &x, &Vec2::zeros());
+        assert!(h > 0.1, "{h}");
     }
 }

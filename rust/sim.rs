@@ -234,29 +234,36 @@ struct Checked {
     u_ref: Vec2,
 }
 
-fn check(model: &Model, x0: &State, cfg: &SimConfig) -> Result<Checked> {
-    check_finite("x0", x0.as_slice())?;
-    check_positive("dt", cfg.dt)?;
-    if !(cfg.t_end.is_finite() && cfg.t_end >= 0.0) {
-        return Err(Error::invalid("t_end", cfg.t_end, "a finite number >= 0"));
+/// The time grid of a run: `dt`, `t_end` and `control_dt` checked, and the number of plant
+/// steps and plant steps per controller sample. The one rule for single runs and batches.
+pub(crate) fn time_grid(t_end: f64, dt: f64, control_dt: Option<f64>) -> Result<(usize, usize)> {
+    check_positive("dt", dt)?;
+    if !(t_end.is_finite() && t_end >= 0.0) {
+        return Err(Error::invalid("t_end", t_end, "a finite number >= 0"));
     }
-    let n_steps = steps_of("t_end", cfg.t_end, cfg.dt)?;
-    let control_every = match cfg.control_dt {
+    let n_steps = steps_of("t_end", t_end, dt)?;
+    let control_every = match control_dt {
         None => 1,
         Some(c) => {
             check_positive("control_dt", c)?;
-            match steps_of("control_dt", c, cfg.dt)? {
+            match steps_of("control_dt", c, dt)? {
                 0 => {
                     return Err(Error::invalid(
                         "control_dt",
                         c,
-                        &format!("a whole multiple of dt = {} (at least dt)", cfg.dt),
+                        &format!("a whole multiple of dt = {dt} (at least dt)"),
                     ))
                 }
                 n => n,
             }
         }
     };
+    Ok((n_steps, control_every))
+}
+
+fn check(model: &Model, x0: &State, cfg: &SimConfig) -> Result<Checked> {
+    check_finite("x0", x0.as_slice())?;
+    let (n_steps, control_every) = time_grid(cfg.t_end, cfg.dt, cfg.control_dt)?;
     if cfg.log_every == 0 {
         return Err(Error::invalid("log_every", 0, "an integer >= 1"));
     }

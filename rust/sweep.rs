@@ -42,7 +42,7 @@ use crate::lockstep::{run_group, Isa, LaneRun, Schedule};
 use crate::lqr::lqr;
 use crate::model::{InputKind, Model, State, Vec2};
 use crate::motor::Motor;
-use crate::sim::{Run, SimConfig, Status};
+use crate::sim::{time_grid, Run, SimConfig, Status};
 use nalgebra::{DMatrix, DVector, Matrix2x4, SVector};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -512,16 +512,24 @@ impl Batch {
             gear: spec.gear.as_ref().map(|s| at(&s.shape)),
             v_max: spec.v_max.as_ref().map(|s| at(&s.shape)),
         };
-        // t_end and dt are the same for every run: check them (and get the step count) once.
-        let mut probe = SimConfig::new(base.t_end, base.dt);
-        probe.log_every = usize::MAX;
-        let n_steps = match Run::new(&Model::paper(), &State::zeros(), &probe) {
-            Ok(run) => match run {
-                Run::Rigid(s) => s.n_steps(),
-                Run::Motors(s) => s.n_steps(),
-            },
-            Err(e) => return Err(e),
-        };
+        // The time grid is checked here for every run, so that a batch, even an empty one,
+        // refuses exactly what its runs one by one would.
+        let (n_steps, _) = time_grid(base.t_end, base.dt, base.control_dt)?;
+        if let Some(c) = &spec.control_dt {
+            for (i, &v) in c.values.iter().enumerate() {
+                time_grid(base.t_end, base.dt, Some(v)).map_err(|e| match e {
+                    // dt and t_end passed above: only the element can be wrong here.
+                    Error::InvalidParameter {
+                        value, expected, ..
+                    } => Error::InvalidParameter {
+                        name: element_name(c, i),
+                        value,
+                        expected,
+                    },
+                    e => e,
+                })?;
+            }
+        }
         let isa = spec.simd.resolve()?;
         Ok(Batch {
             spec,
@@ -1466,6 +1474,26 @@ mod tests {
             matches!(&e.error, Error::InvalidParameter { name, .. } if name == "dt"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn an_empty_batch_refuses_the_time_grid_its_runs_would() {
+        let empty = |base: SimConfig, control_dt: Option<Swept<f64>>| {
+            let mut spec = BatchSpec::new(Model::paper(), State::zeros(), base);
+            spec.x0 = Swept::new("x0", vec![0, 1], Vec::new()).unwrap();
+            spec.control_dt = control_dt;
+            Batch::new(spec)
+        };
+        let mut base = SimConfig::new(0.0, 1e-3);
+        base.control_dt = Some(1.5e-3);
+        let single = Run::new(&Model::paper(), &State::zeros(), &base).unwrap_err();
+        assert_eq!(empty(base.clone(), None).unwrap_err(), single);
+        base.control_dt = None;
+        let swept = Swept::new("control_dt", vec![2], vec![2e-3, 1.5e-3]).unwrap();
+        match empty(base, Some(swept)) {
+            Err(Error::InvalidParameter { name, .. }) => assert_eq!(name, "control_dt[1]"),
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

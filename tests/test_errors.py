@@ -378,3 +378,23 @@ def test_dynamics_overflow_names_x():
         expect(dip.InvalidParameterError, "x", call, fast)
     expect(dip.InvalidParameterError, "x", m.inverse_dynamics, fast, [0.0, 0.0])
     assert dip.Model.paper().friction_power([0.0, 1e308, 0.0, -1e308]) == 0.0
+
+
+_DEEP = np.zeros((1,) * 33)  # numpy 2 allows 64 dimensions; rust-numpy's views only 32
+
+
+@pytest.mark.parametrize(
+    "call, name",
+    [
+        (lambda a: dip.Model.paper().accel(a, [0.0, 0.0]), "x"),
+        (lambda a: dip.Model.paper().linearize(a), "x_eq"),
+        (lambda a: dip.lqr(a, np.eye(4, 2), np.eye(4), np.eye(2)), "A"),
+        (lambda a: dip.LinearModel(np.eye(4), a), "B"),
+        (lambda a: dip.simulate(dip.Model.paper(), a, 0.01, 1e-3), "x0"),
+        (lambda a: dip.simulate_batch(dip.Model.paper(), a, 0.01, 1e-3), "x0"),
+        (lambda a: dip.simulate(dip.Model.paper(), np.zeros(4), 0.01, 1e-3, u_max=a), "u_max"),
+    ],
+)
+def test_an_array_of_more_than_32_dimensions_is_a_shape_error(call, name):
+    with pytest.raises(dip.ShapeError, match=rf"^{re.escape(name)} has shape \(1, 1, "):
+        call(_DEEP)

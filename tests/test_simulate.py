@@ -320,3 +320,12 @@ def test_gil_is_released_and_threads_agree_with_serial_runs():
         np.testing.assert_array_equal(got.t, want.t)
         np.testing.assert_array_equal(got.x, want.x)
         np.testing.assert_array_equal(got.u, want.u)
+
+
+def test_the_step_guard_never_refuses_a_step_it_could_not_evaluate():
+    # An undamped Jacobian (eigenvalues +-3.04, +-4.05j) on which the eigenvalue iteration
+    # used to give up: every dt was then refused as "<= 0 s".
+    m = dip.Model.uniform_rods(1.0, 0.5, 1.0, 0.7)
+    traj = dip.simulate(m, [-0.6, 0.0, -1.6, 0.0], 0.01, 1e-3)
+    assert traj.status == "completed"
+    assert np.all(np.isfinite(traj.x))

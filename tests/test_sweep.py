@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -517,3 +518,31 @@ def test_lane_paths_equal_one_run_at_a_time_on_random_batches(case):
 def _lqr_at(model, x_ref, input):
     lin = model.linearize(x_ref, input=input)
     return dip.lqr(lin.A, lin.B, Q, R)[0]
+
+
+def test_an_empty_batch_refuses_what_one_run_refuses():
+    with pytest.raises(dip.InvalidParameterError) as one:
+        dip.simulate(dip.Model.paper(), np.zeros(4), 0.0, 1e-3, control_dt=1.5e-3)
+    with pytest.raises(dip.InvalidParameterError) as batch:
+        dip.simulate_batch(dip.Model.paper(), np.zeros((0, 4)), 0.0, 1e-3, control_dt=1.5e-3)
+    assert str(batch.value) == str(one.value)
+    with pytest.raises(dip.InvalidParameterError, match=r"control_dt\[1\]"):
+        dip.simulate_batch(
+            dip.Model.paper(), np.zeros((0, 1, 4)), 0.0, 1e-3, control_dt=[2e-3, 1.5e-3]
+        )
+
+
+def test_run_batch_refuses_a_read_only_out_before_writing_anything():
+    spec = dip.batch_spec(model=dip.Model.paper(), x0=np.full((3, 4), 0.05), t_end=0.1, dt=1e-3)
+    fresh = dip.run_batch(spec)
+    for frozen in ("cost", "done", "status"):
+        out = {k: np.zeros_like(v) for k, v in fresh.items()}
+        out[frozen].setflags(write=False)
+        with pytest.raises(dip.InvalidParameterError, match=re.escape(f'out["{frozen}"]')):
+            dip.run_batch(spec, out=out)
+        assert not any(v.any() for v in out.values()), "out was half-written"
+    out = {k: np.zeros_like(v) for k, v in fresh.items()}
+    out["t_final"] = out["cost"]  # one array under two keys: refused, not aliased
+    with pytest.raises(dip.InvalidParameterError, match="no other key"):
+        dip.run_batch(spec, out=out)
+    assert not out["cost"].any()

@@ -107,7 +107,19 @@ pub(crate) fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<u
         InvalidParameterError::new_err(format!("invalid {name}: expected an array of real numbers"))
     })?;
     let shape = arr.shape().to_vec();
-    let values: Vec<f64> = arr.readonly().as_array().iter().copied().collect();
+    // Read as a flat C-ordered slice, never as an ndarray view: rust-numpy's views panic on
+    // the more than 32 dimensions that numpy 2 allows. The caller checks the shape.
+    let values: Vec<f64> = if arr.is_c_contiguous() {
+        arr.readonly().as_slice()?.to_vec()
+    } else {
+        let c = np.call_method1("ascontiguousarray", (arr,))?;
+        let c = c.cast::<PyArrayDyn<f64>>().map_err(|_| {
+            InvalidParameterError::new_err(format!(
+                "invalid {name}: expected an array of real numbers"
+            ))
+        })?;
+        c.readonly().as_slice()?.to_vec()
+    };
     Ok((shape, values))
 }
 

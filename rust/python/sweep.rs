@@ -24,7 +24,9 @@ use crate::sweep::{
     Swept,
 };
 use nalgebra::Matrix2x4;
-use numpy::{Element, PyArray1, PyArrayDyn, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{
+    Element, IxDyn, PyArray1, PyArrayDyn, PyArrayMethods, PyReadwriteArray, PyUntypedArrayMethods,
+};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyTuple};
@@ -610,12 +612,14 @@ fn columns(batch: &Batch, outcomes: &[Option<Outcome>]) -> Vec<Column> {
     cols
 }
 
-/// The caller's array for `key`: of element type `T`, C-contiguous, of shape `shape`.
+/// The caller's array for `key`: of element type `T`, C-contiguous, of shape `shape`, and
+/// writable (borrowed for writing, so a read-only array or one that another key already
+/// holds is refused here, before anything is written).
 fn out_array<'py, T: Element>(
     out: &Bound<'py, PyDict>,
     key: &str,
     shape: &[usize],
-) -> PyResult<Bound<'py, PyArrayDyn<T>>> {
+) -> PyResult<PyReadwriteArray<'py, T, IxDyn>> {
     let dtype = std::any::type_name::<T>();
     let bad = |what: String| {
         to_py_err(Error::shape(
@@ -644,7 +648,13 @@ fn out_array<'py, T: Element>(
             }
         )));
     }
-    Ok(arr)
+    arr.try_readwrite().map_err(|e| {
+        to_py_err(Error::invalid(
+            &format!("out[{key:?}]"),
+            format!("an array that cannot be written ({e})"),
+            "a writable array that no other key of out shares",
+        ))
+    })
 }
 
 fn full_shape(n: usize, core: &[usize]) -> Vec<usize> {
@@ -653,8 +663,8 @@ fn full_shape(n: usize, core: &[usize]) -> Vec<usize> {
     s
 }
 
-/// Writes the columns into `out` (checked first, written after: never half-written) or into
-/// a new dict.
+/// Writes the columns into `out` (every array borrowed first, written after: never
+/// half-written) or into a new dict.
 fn write_columns<'py>(
     py: Python<'py>,
     n: usize,
@@ -675,32 +685,32 @@ fn write_columns<'py>(
         }
         return Ok(d);
     };
-    for c in &cols {
-        match c {
-            Column::F64(k, core, _) => drop(out_array::<f64>(out, k, &full_shape(n, core))?),
-            Column::I8(k, _) => drop(out_array::<i8>(out, k, &[n])?),
-            Column::I64(k, _) => drop(out_array::<i64>(out, k, &[n])?),
-            Column::Bool(k, _) => drop(out_array::<bool>(out, k, &[n])?),
-        }
+    enum Target<'py> {
+        F64(PyReadwriteArray<'py, f64, IxDyn>, Vec<f64>),
+        I8(PyReadwriteArray<'py, i8, IxDyn>, Vec<i8>),
+        I64(PyReadwriteArray<'py, i64, IxDyn>, Vec<i64>),
+        Bool(PyReadwriteArray<'py, bool, IxDyn>, Vec<bool>),
     }
-    for c in cols {
-        match c {
-            Column::F64(k, core, v) => {
-                let a = out_array::<f64>(out, k, &full_shape(n, &core))?;
-                a.readwrite().as_slice_mut()?.copy_from_slice(&v);
-            }
-            Column::I8(k, v) => {
-                let a = out_array::<i8>(out, k, &[n])?;
-                a.readwrite().as_slice_mut()?.copy_from_slice(&v);
-            }
-            Column::I64(k, v) => {
-                let a = out_array::<i64>(out, k, &[n])?;
-                a.readwrite().as_slice_mut()?.copy_from_slice(&v);
-            }
-            Column::Bool(k, v) => {
-                let a = out_array::<bool>(out, k, &[n])?;
-                a.readwrite().as_slice_mut()?.copy_from_slice(&v);
-            }
+    let targets = cols
+        .into_iter()
+        .map(|c| {
+            Ok(match c {
+                Column::F64(k, core, v) => {
+                    Target::F64(out_array(out, k, &full_shape(n, &core))?, v)
+                }
+                Column::I8(k, v) => Target::I8(out_array(out, k, &[n])?, v),
+                Column::I64(k, v) => Target::I64(out_array(out, k, &[n])?, v),
+                Column::Bool(k, v) => Target::Bool(out_array(out, k, &[n])?, v),
+            })
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    for t in targets {
+        // Borrowed as C-contiguous above: as_slice_mut cannot fail.
+        match t {
+            Target::F64(mut a, v) => a.as_slice_mut()?.copy_from_slice(&v),
+            Target::I8(mut a, v) => a.as_slice_mut()?.copy_from_slice(&v),
+            Target::I64(mut a, v) => a.as_slice_mut()?.copy_from_slice(&v),
+            Target::Bool(mut a, v) => a.as_slice_mut()?.copy_from_slice(&v),
         }
     }
     Ok(out.clone())
