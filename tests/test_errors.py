@@ -398,3 +398,16 @@ _DEEP = np.zeros((1,) * 33)  # numpy 2 allows 64 dimensions; rust-numpy's views 
 def test_an_array_of_more_than_32_dimensions_is_a_shape_error(call, name):
     with pytest.raises(dip.ShapeError, match=rf"^{re.escape(name)} has shape \(1, 1, "):
         call(_DEEP)
+
+
+def test_misaligned_and_strided_arrays_are_read_by_value():
+    x = np.array([0.1, -0.2, 0.3, 0.05])
+    raw = bytearray(8 * 4 + 1)
+    misaligned = np.frombuffer(raw, dtype=np.float64, offset=1, count=4)
+    misaligned[:] = x
+    assert not misaligned.flags.aligned
+    strided = np.repeat(x, 2)[::2]
+    m = dip.Model.paper()
+    expected = m.accel(x, [0.0, 0.0])
+    for view in (misaligned, strided, x.astype(">f8")):
+        np.testing.assert_array_equal(m.accel(view, [0.0, 0.0]), expected)

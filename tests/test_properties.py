@@ -1,6 +1,7 @@
 """Property-based hardening tests of the Python API (issue 5): arbitrary inputs, one contract.
 
-Every main entry point is driven with at least 10,000 generated inputs: floats including NaN,
+Every main entry point is driven with generated inputs (1,000 each in the default run, the
+README's test command; 10,000 in the full run, ``DIP_PROPS_EXAMPLES=10000``): floats including NaN,
 +-inf, huge and tiny magnitudes, subnormals, negative values and zeros; arrays of the wrong
 shape (0-d, 1-d of the wrong length, 2-d, 3-d), of the wrong dtype (strings, objects, complex,
 bool, int, float32, big-endian) and every layout (lists, tuples, C and Fortran order, strided,
@@ -34,8 +35,8 @@ truncates with a ComplexWarning, counts as the wrong dtype), the documented rang
 Modes. By default every violation fails its test at once (hypothesis shrinks it and prints the
 smallest input). With ``DIP_PROPS_COLLECT=1`` violations are recorded instead, every test runs
 all of its examples, and the last test prints each kind of fault once with a failing input:
-the survey mode, used to write the report. ``DIP_PROPS_EXAMPLES=N`` scales every budget
-(default 10,000 for the main entry points) for a quick local run. The last test prints how many
+the survey mode, used to write the report. ``DIP_PROPS_EXAMPLES=N`` sets every budget (the main
+entry points get N, the costly ones N / 5; default 1,000, the full run 10,000). The last test prints how many
 inputs each entry point was given (visible without ``-s``).
 
 Faults this file found are kept below as plain regression tests (``test_fault_*``) with their
@@ -68,7 +69,9 @@ import dip
 # Budgets, modes, bookkeeping
 # --------------------------------------------------------------------------------------------
 
-MAIN = int(os.environ.get("DIP_PROPS_EXAMPLES", "10000"))
+# The default keeps the README's test command to a few minutes on two cores; the full run
+# (10,000) is for changes to argument handling, before a release.
+MAIN = int(os.environ.get("DIP_PROPS_EXAMPLES", "1000"))
 COSTLY = max(1, MAIN // 5)
 COLLECT = os.environ.get("DIP_PROPS_COLLECT") == "1"
 _trace = os.environ.get("DIP_PROPS_TRACE")
@@ -342,7 +345,7 @@ def finite(v):
 # shape, dtype, layout, container, how many values are corrupted and how); the numbers inside
 # an array or a list of scalars come from a numpy generator seeded by one drawn integer. One
 # hypothesis draw costs ~50-90 us here, so an example takes ~10 draws instead of ~50: that is
-# what keeps 10,000 examples per entry point inside the time budget.
+# what keeps even the full run (10,000 examples per entry point) inside a few minutes.
 # --------------------------------------------------------------------------------------------
 
 SPECIAL = np.array(

@@ -108,17 +108,20 @@ pub(crate) fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<u
     })?;
     let shape = arr.shape().to_vec();
     // Read as a flat C-ordered slice, never as an ndarray view: rust-numpy's views panic on
-    // the more than 32 dimensions that numpy 2 allows. The caller checks the shape.
-    let values: Vec<f64> = if arr.is_c_contiguous() {
-        arr.readonly().as_slice()?.to_vec()
-    } else {
-        let c = np.call_method1("ascontiguousarray", (arr,))?;
-        let c = c.cast::<PyArrayDyn<f64>>().map_err(|_| {
-            InvalidParameterError::new_err(format!(
-                "invalid {name}: expected an array of real numbers"
-            ))
-        })?;
-        c.readonly().as_slice()?.to_vec()
+    // the more than 32 dimensions that numpy 2 allows (the caller checks the shape). A
+    // strided, misaligned or foreign-order array is copied to a fresh C-ordered one first.
+    let readonly = arr.readonly();
+    let values: Vec<f64> = match readonly.as_slice() {
+        Ok(v) => v.to_vec(),
+        Err(_) => {
+            let c = arr.call_method0("copy")?;
+            let c = c.cast::<PyArrayDyn<f64>>().map_err(|_| {
+                InvalidParameterError::new_err(format!(
+                    "invalid {name}: expected an array of real numbers"
+                ))
+            })?;
+            c.readonly().as_slice()?.to_vec()
+        }
     };
     Ok((shape, values))
 }
