@@ -139,6 +139,22 @@ pub fn holds_with(
     Ok((held, traj.x_final, traj.status))
 }
 
+/// A search's relative tolerance: finite and no finer than the spacing of floats
+/// (`f64::EPSILON`), which no bisection can resolve.
+pub fn check_search_tol(tol: f64) -> Result<()> {
+    if !(tol.is_finite() && tol >= f64::EPSILON) {
+        return Err(Error::invalid(
+            "tol",
+            tol,
+            &format!(
+                "a finite relative tolerance >= {:e} (the spacing of floats)",
+                f64::EPSILON
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// The smallest gear ratio in `[n_lo, n_hi]` (same at both joints) with which `motor` holds
 /// the arm, to a relative `tol`: a geometric scan for the first ratio that holds, then
 /// bisection below it. `None` if none in the range holds.
@@ -168,7 +184,7 @@ pub fn min_gear_ratio_with(
     stop: &mut dyn FnMut() -> bool,
 ) -> Result<Option<f64>> {
     check_positive("n_lo", n_lo)?;
-    check_positive("tol", tol)?;
+    check_search_tol(tol)?;
     if !(n_hi.is_finite() && n_hi > n_lo) {
         return Err(Error::invalid(
             "n_hi",
@@ -194,6 +210,11 @@ pub fn min_gear_ratio_with(
     };
     while hi / lo - 1.0 > tol {
         let mid = (lo * hi).sqrt();
+        // Adjacent floats: nothing lies between them (a guard beside check_search_tol, which
+        // already keeps tol above the spacing).
+        if mid <= lo || mid >= hi {
+            break;
+        }
         if holds_with(model, motor, mid, test, stop)?.0 {
             hi = mid;
         } else {
@@ -234,6 +255,34 @@ mod tests {
         let q = DMatrix::from_diagonal(&DVector::from_column_slice(&[1.0, 0.0, 1.0, 0.0]));
         let sol = lqr(&lin.a, &lin.b, &q, &DMatrix::identity(2, 2)).unwrap();
         assert!(sol.e.iter().all(|z| z.re < 0.0));
+    }
+
+    #[test]
+    fn a_tolerance_below_the_float_spacing_is_refused() {
+        let arm = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
+        let m = Motor::maxon_re25_gp32a();
+        for tol in [1e-16, 0.0, f64::NAN] {
+            let e = min_gear_ratio(&arm, &m, &HoldTest::default(), 1.0, 10.0, tol).unwrap_err();
+            assert!(
+                matches!(&e, Error::InvalidParameter { name, .. } if name == "tol"),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_bisection_ends_at_the_finest_tolerance() {
+        let arm = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
+        let m = Motor::maxon_re25_gp32a();
+        let test = HoldTest {
+            t_end: 5.0,
+            dt: 1e-4,
+            ..HoldTest::default()
+        };
+        let n = min_gear_ratio(&arm, &m, &test, 1.0, 1000.0, f64::EPSILON)
+            .unwrap()
+            .unwrap();
+        assert!(holds(&arm, &m, n, &test).unwrap().0);
     }
 
     #[test]

@@ -269,6 +269,46 @@ fn check_mass_matrix(p1: f64, p2: f64, off: f64) -> Result<()> {
     Ok(())
 }
 
+/// The smallest `p1 p2` accepted: with `det(M) >= MIN_RELATIVE_DET p1 p2`, the determinant the
+/// accelerations divide by is then a normal float.
+const MIN_DET_SCALE: f64 = f64::MIN_POSITIVE / MIN_RELATIVE_DET;
+
+/// `p1 p2` (the scale of the mass matrix's determinant, which the accelerations divide by)
+/// must be finite and at least [`MIN_DET_SCALE`]: a well-conditioned model in units so extreme
+/// that it is not cannot be simulated, and that is the coefficients' magnitude, not a singular
+/// matrix.
+fn check_det_range(p1: f64, p2: f64) -> Result<()> {
+    let det = p1 * p2;
+    if det.is_finite() && det >= MIN_DET_SCALE {
+        return Ok(());
+    }
+    // The larger coefficient for an overflow, the smaller for an underflow.
+    let p1_named = if det.is_infinite() {
+        p1 >= p2
+    } else {
+        p1 <= p2
+    };
+    let (name, value, other) = if p1_named {
+        ("p1", p1, p2)
+    } else {
+        ("p2", p2, p1)
+    };
+    let expected = if det.is_infinite() {
+        format!(
+            "a coefficient small enough that p1 p2 (the mass matrix's determinant) stays \
+             finite: below about {:.3e} with the other as given",
+            f64::MAX / other
+        )
+    } else {
+        format!(
+            "a coefficient large enough that p1 p2 (the mass matrix's determinant) >= \
+             {MIN_DET_SCALE:.3e}: above about {:.3e} with the other as given",
+            MIN_DET_SCALE / other
+        )
+    };
+    Err(Error::invalid(name, value, &expected))
+}
+
 /// One term `k * prod(value^exponent)` of a derived coefficient, over named caller arguments.
 type Term<'a> = (f64, &'a [(&'static str, f64, i32)]);
 
@@ -276,6 +316,14 @@ type Term<'a> = (f64, &'a [(&'static str, f64, i32)]);
 /// the argument with the largest share (in decades) of the largest term, shows its value and
 /// the bound below which the coefficient stays finite, the other arguments as given.
 fn overflow_error(formula: &str, terms: &[Term]) -> Error {
+    range_error(formula, terms, None)
+}
+
+/// [`overflow_error`], or for a coefficient below `floor` (`Some`): then the argument with
+/// the smallest share of the largest term is named, with the bound above which the
+/// coefficient reaches the floor.
+fn range_error(formula: &str, terms: &[Term], floor: Option<f64>) -> Error {
+    let underflow = floor.is_some();
     // In log2, so that a product beyond f64 still compares.
     let factor_log = |&(_, v, e): &(&str, f64, i32)| f64::from(e) * v.log2();
     let term_log = |t: &Term| t.0.log2() + t.1.iter().map(factor_log).sum::<f64>();
@@ -283,11 +331,15 @@ fn overflow_error(formula: &str, terms: &[Term]) -> Error {
         .iter()
         .max_by(|a, b| term_log(a).total_cmp(&term_log(b)))
         .expect("a coefficient has terms");
-    let &(name, value, _) = big
-        .1
-        .iter()
-        .max_by(|a, b| factor_log(a).total_cmp(&factor_log(b)))
-        .expect("a term has factors");
+    let share = |a: &&(&str, f64, i32), b: &&(&str, f64, i32)| {
+        let order = factor_log(a).total_cmp(&factor_log(b));
+        if underflow {
+            order.reverse()
+        } else {
+            order
+        }
+    };
+    let &(name, value, _) = big.1.iter().max_by(share).expect("a term has factors");
     // log2 of the coefficient with `name` set to 2^lv (in every term it enters).
     let coefficient_log = |lv: f64| {
         let logs = terms.iter().map(|t| {
@@ -303,20 +355,40 @@ fn overflow_error(formula: &str, terms: &[Term]) -> Error {
         }
         top + logs.map(|l| (l - top).exp2()).sum::<f64>().log2()
     };
-    let max_log = f64::MAX.log2();
-    let bound = if coefficient_log(f64::NEG_INFINITY) > max_log {
-        "(the other parameters overflow it too)".to_owned()
-    } else {
-        // Increasing in the named argument: bisect on its log2.
-        let (mut lo, mut hi) = (-1100.0f64, value.log2().max(-1100.0));
+    // The coefficient is increasing in the named argument: bisect on its log2 for the edge.
+    let bisect = |mut lo: f64, mut hi: f64, edge: f64| {
         for _ in 0..200 {
             let mid = 0.5 * (lo + hi);
-            if coefficient_log(mid) > max_log {
+            if coefficient_log(mid) > edge {
                 hi = mid;
             } else {
                 lo = mid;
             }
         }
+        (lo, hi)
+    };
+    if let Some(floor) = floor {
+        let min_log = floor.log2();
+        let (_, hi) = bisect(value.log2().min(1100.0), 1100.0, min_log);
+        let bound = if coefficient_log(1100.0) <= min_log {
+            "(the other parameters keep it below too)".to_owned()
+        } else {
+            format!(
+                "{name} above about {:.3e} with the other parameters as given",
+                hi.exp2()
+            )
+        };
+        return Error::invalid(
+            name,
+            value,
+            &format!("a number large enough that {formula} >= {floor:.3e}: {bound}"),
+        );
+    }
+    let max_log = f64::MAX.log2();
+    let bound = if coefficient_log(f64::NEG_INFINITY) > max_log {
+        "(the other parameters overflow it too)".to_owned()
+    } else {
+        let (lo, _) = bisect(-1100.0, value.log2().max(-1100.0), max_log);
         format!(
             "{name} below about {:.3e} with the other parameters as given",
             lo.exp2()
@@ -362,7 +434,7 @@ impl Model {
                 ),
             });
         }
-        // As 1 - (p3/p1)(p3/p2): p1 p2 itself under- or overflows for extreme units.
+        check_det_range(p1, p2)?;
         check_mass_matrix(p1, p2, p3.abs())?;
         Ok(Model {
             p1,
@@ -414,14 +486,31 @@ impl Model {
                     "p4 = (m1 c1 + m2 l1) g",
                     &[(1.0, &[m1, ("c1", p.c1, 1), g]), (1.0, &[m2, l1, g])],
                 ),
-                _ => overflow_error("p5 = m2 c2 g", &[(1.0, &[m2, c2, g])]),
+                4 => overflow_error("p5 = m2 c2 g", &[(1.0, &[m2, c2, g])]),
+                _ => {
+                    // p1 p2, multiplied out: the six products of p1's and p2's terms.
+                    let (m2sq, c2sq, l1sq) = (("m2", p.m2, 2), ("c2", p.c2, 2), ("l1", p.l1, 2));
+                    range_error(
+                        "p1 p2 (the mass matrix's determinant)",
+                        &[
+                            (1.0, &[i1, i2]),
+                            (1.0, &[i1, m2, c2sq]),
+                            (1.0, &[m1, c1, i2]),
+                            (1.0, &[m1, c1, m2, c2sq]),
+                            (1.0, &[m2, l1sq, i2]),
+                            (1.0, &[m2sq, l1sq, c2sq]),
+                        ],
+                        (k == 6).then_some(MIN_DET_SCALE),
+                    )
+                }
             }
         })
     }
 
     /// [`Model::from_links`] for parameters already checked to be finite and `>= 0` (the
     /// derived `c`, `I` of [`Model::rods`] may be infinite): `blame(k)` is the error for a
-    /// lumped coefficient `p{k+1}` that overflowed, naming the caller's argument.
+    /// lumped coefficient `p{k+1}` that overflowed (`k < 5`) or for `p1 p2` that over- (5) or
+    /// underflowed (6), naming the caller's argument.
     fn from_valid_links(p: &LinkParams, blame: impl Fn(usize) -> Error) -> Result<Self> {
         let coefficients = [
             p.i1 + p.m1 * p.c1 * p.c1 + p.m2 * p.l1 * p.l1,
@@ -434,6 +523,14 @@ impl Model {
             return Err(blame(k));
         }
         let [p1, p2, p3, p4, p5] = coefficients;
+        // blame(5): p1 p2 overflows; blame(6): it underflows (p1, p2 > 0 but tiny).
+        let det = p1 * p2;
+        if det.is_infinite() {
+            return Err(blame(5));
+        }
+        if p1 > 0.0 && p2 > 0.0 && det < MIN_DET_SCALE {
+            return Err(blame(6));
+        }
         let mut m = Model::from_coefficients(p1, p2, p3, p4, p5, p.b1, p.b2)?;
         m.lengths = Some((p.l1, p.l2));
         Ok(m)
@@ -492,7 +589,15 @@ impl Model {
                 "p4 = (m1 / 2 + m2) l1 g",
                 &[(0.5, &[m1, l1, g]), (1.0, &[m2, l1, g])],
             ),
-            _ => overflow_error("p5 = m2 l2 g / 2", &[(0.5, &[m2, l2, g])]),
+            4 => overflow_error("p5 = m2 l2 g / 2", &[(0.5, &[m2, l2, g])]),
+            _ => range_error(
+                "p1 p2 = (m1 / 3 + m2) l1^2 m2 l2^2 / 3 (the mass matrix's determinant)",
+                &[
+                    (1.0 / 9.0, &[m1, m2, l1sq, l2sq]),
+                    (1.0 / 3.0, &[("m2", m2.1, 2), l1sq, l2sq]),
+                ],
+                (k == 6).then_some(MIN_DET_SCALE),
+            ),
         })
     }
 
@@ -555,18 +660,32 @@ impl Model {
             b2: self.b2 + motors[1].reflected_friction(),
             ..*self
         };
+        // Reflected terms grow as n^2 (the determinant as n^4): a gear ratio that overflows
+        // one of them is named, with the ratio below which every one stays finite.
+        let folded = [m.p1, m.p2, m.p1 * m.p2, m.b1, m.b2];
+        if folded.iter().any(|v| !v.is_finite()) {
+            let (j, b) = (motors[0].j + motors[1].j, motors[0].b.max(motors[1].b));
+            let max = f64::MAX.log2();
+            let mut bound_log = (max - j.log2() - motors[0].j.max(motors[1].j).log2()) / 4.0;
+            bound_log = bound_log.min((max - j.log2()) / 2.0);
+            if b > 0.0 {
+                bound_log = bound_log.min((max - b.log2()) / 2.0);
+            }
+            let n = motors[0].n.max(motors[1].n);
+            return Err(Error::invalid(
+                "n",
+                n,
+                &format!(
+                    "a gear ratio small enough that the reflected inertia and friction (J n^2, \
+                     B n^2) and the folded mass matrix's determinant stay finite: below about \
+                     {:.3e}",
+                    bound_log.exp2()
+                ),
+            ));
+        }
         // Positive definite in exact arithmetic; a rotor inertia far above the links' leaves
         // it singular in floating point.
         check_mass_matrix(m.p1, m.p2, m.p3.abs() + m.p6.abs())?;
-        for (name, v) in [("p1", m.p1), ("p2", m.p2), ("b1", m.b1), ("b2", m.b2)] {
-            if !v.is_finite() {
-                return Err(Error::invalid(
-                    name,
-                    v,
-                    "a finite value once the motors are folded in",
-                ));
-            }
-        }
         Ok(m)
     }
 
@@ -928,6 +1047,88 @@ mod tests {
             matches!(&e, Error::InvalidParameter { name, .. } if name == "I1"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_determinant_out_of_range_names_the_argument_not_a_singular_matrix() {
+        // Well-conditioned (det / (p1 p2) = 1) but p1 p2 beyond f64: the magnitude is named.
+        let e = Model::from_coefficients(1e200, 1e200, 0.0, 1e200, 1e200, 0.0, 0.0).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "p1"),
+            "{e}"
+        );
+        let b = stated_bound(&e);
+        assert!(Model::from_coefficients(0.999 * b, 1e200, 0.0, 1.0, 1.0, 0.0, 0.0).is_ok());
+        let e = Model::from_coefficients(1e-200, 1e-200, 0.0, 1.0, 1.0, 0.0, 0.0).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, expected, .. }
+                if name == "p1" && expected.contains("above about")),
+            "{e}"
+        );
+        // uniform_rods: p1 p2 = (m1/3 + m2) l1^2 m2 l2^2 / 3 overflows through the masses.
+        let e = Model::uniform_rods(1e160, 1e160, 1.0, 1.0).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "m1" || name == "m2"),
+            "{e}"
+        );
+        let Error::InvalidParameter { name, .. } = &e else {
+            unreachable!()
+        };
+        let b = stated_bound(&e);
+        let with = |v: f64| {
+            if name == "m1" {
+                Model::uniform_rods(v, 1e160, 1.0, 1.0)
+            } else {
+                Model::uniform_rods(1e160, v, 1.0, 1.0)
+            }
+        };
+        assert!(with(0.999 * b).is_ok(), "{e}");
+        assert!(with(1.001 * b).is_err());
+        // ... and underflows through them: named with the bound above which it works.
+        let e = Model::uniform_rods(1e-160, 1e-160, 1.0, 1.0).unwrap_err();
+        let Error::InvalidParameter { name, expected, .. } = &e else {
+            panic!("{e}")
+        };
+        assert!(name == "m1" || name == "m2", "{e}");
+        let tail = expected.split("above about ").nth(1).expect("a bound");
+        let b: f64 = tail.split(' ').next().unwrap().parse().unwrap();
+        let with = |v: f64| {
+            if name == "m1" {
+                Model::uniform_rods(v, 1e-160, 1.0, 1.0)
+            } else {
+                Model::uniform_rods(1e-160, v, 1.0, 1.0)
+            }
+        };
+        assert!(with(1.001 * b).is_ok(), "{e}");
+        assert!(with(0.999 * b).is_err());
+        // from_links: p1 = 5e199 (through m2 l1^2) and p2 = 1e150 (I2), each finite.
+        let p = LinkParams {
+            l1: 1e100,
+            i2: 1e150,
+            ..LinkParams::uniform_rods(0.5, 0.5, 1.0, 1.0)
+        };
+        let e = Model::from_links(&p).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "l1"),
+            "{e}"
+        );
+        let b = stated_bound(&e);
+        assert!(Model::from_links(&LinkParams { l1: 0.999 * b, ..p }).is_ok());
+        // Folding motors: a gear ratio whose J n^2 overflows the determinant is named `n`,
+        // with a bound under which the fold works.
+        let arm = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
+        let mot = crate::motor::Motor::maxon_re25_gp32a();
+        let e = arm
+            .with_motors(&[mot.with_gear(1e150).unwrap(); 2])
+            .unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "n"),
+            "{e}"
+        );
+        let b = stated_bound(&e);
+        assert!(arm
+            .with_motors(&[mot.with_gear(0.9 * b).unwrap(); 2])
+            .is_ok());
     }
 
     #[test]

@@ -709,7 +709,25 @@ impl Batch {
                 r: self.spec.r.values[lk.r.offset(&index)],
             })
         };
-        setup().map_err(|e| self.run_error(run, e))
+        setup()
+            .map_err(|e| match (e, &self.spec.gear, &lk.gear) {
+                // The motors' gear ratio `n` is the caller's swept `gear` here.
+                (
+                    Error::InvalidParameter {
+                        name,
+                        value,
+                        expected,
+                    },
+                    Some(g),
+                    Some(l),
+                ) if name == "n" => Error::InvalidParameter {
+                    name: element_name(g, l.offset(&index)),
+                    value,
+                    expected,
+                },
+                (e, _, _) => e,
+            })
+            .map_err(|e| self.run_error(run, e))
     }
 
     /// Runs `runs` (a range of flat run indices) on `threads` threads (`None`: one per core),
