@@ -1,15 +1,32 @@
 //! `dip.Motor` and `dip.Pid`.
 
 use super::convert::*;
+use super::value::hash_floats;
 use crate::motor::Motor as RsMotor;
 use crate::pid::Pid as RsPid;
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+use std::hash::{Hash, Hasher};
 
 /// A DC motor with gearbox and supply limit.
-#[pyclass(name = "Motor", module = "dip", frozen, skip_from_py_object)]
-#[derive(Clone)]
+#[pyclass(name = "Motor", module = "dip", frozen, eq, hash, skip_from_py_object)]
+#[derive(Clone, PartialEq)]
 pub struct PyMotor {
     pub(crate) inner: RsMotor,
+}
+
+impl PyMotor {
+    /// `[L, R, km, kb, J, B, n, v_max]`: the constructor's arguments, which are the state.
+    fn params(&self) -> [f64; 8] {
+        let m = &self.inner;
+        [m.l, m.r, m.km, m.kb, m.j, m.b, m.n, m.v_max]
+    }
+}
+
+impl Hash for PyMotor {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        hash_floats(state, self.params());
+    }
 }
 
 #[pymethods]
@@ -142,21 +159,56 @@ impl PyMotor {
         Ok((vec_to_py(py, &t), vec_to_py(py, &i), vec_to_py(py, &w)))
     }
 
+    /// Pickled as its eight numbers, rebuilt (and validated) by the constructor.
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let rebuild = py.get_type::<PyMotor>().getattr("_from_state")?;
+        Ok((rebuild, PyTuple::new(py, self.params())?))
+    }
+
+    /// The keyword-only constructor with positional arguments, for `__reduce__`.
+    #[staticmethod]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn _from_state(
+        L: f64,
+        R: f64,
+        km: f64,
+        kb: f64,
+        J: f64,
+        B: f64,
+        n: f64,
+        v_max: f64,
+    ) -> PyResult<Self> {
+        Self::new(L, R, km, kb, J, B, n, v_max)
+    }
+
+    /// Exact (shortest round-trip) numbers: `eval(repr(motor)) == motor`.
     fn __repr__(&self) -> String {
-        let m = &self.inner;
-        format!(
-            "Motor(L={}, R={}, km={}, kb={}, J={}, B={}, n={}, v_max={})",
-            m.l, m.r, m.km, m.kb, m.j, m.b, m.n, m.v_max
-        )
+        let [l, r, km, kb, j, b, n, v_max] = self.params();
+        format!("Motor(L={l:?}, R={r:?}, km={km:?}, kb={kb:?}, J={j:?}, B={b:?}, n={n:?}, v_max={v_max:?})")
     }
 }
 
 /// One sampled PID loop on a joint angle.
-#[pyclass(name = "Pid", module = "dip", frozen, skip_from_py_object)]
-#[derive(Clone)]
+#[pyclass(name = "Pid", module = "dip", frozen, eq, hash, skip_from_py_object)]
+#[derive(Clone, PartialEq)]
 pub struct PyPid {
     pub(crate) inner: RsPid,
 }
+
+impl Hash for PyPid {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        let p = &self.inner;
+        hash_floats(state, [p.kp, p.ki, p.kd, p.tf, p.out_max]);
+        p.tt.is_some().hash(state);
+        hash_floats(state, p.tt);
+    }
+}
+
+/// The constructor's arguments that rebuild `p` exactly: a given `tt` is kept as it is.
+type PidArgs = (f64, f64, f64, f64, f64, bool, Option<f64>);
 
 #[pymethods]
 impl PyPid {
@@ -209,16 +261,24 @@ impl PyPid {
         num_complex_py::Complex { re, im }
     }
 
+    /// Pickled as the constructor call that rebuilds it: `Pid(kp, ki, kd, tf, out_max,
+    /// anti_windup, tt)`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> (Bound<'py, pyo3::types::PyType>, PidArgs) {
+        let p = &self.inner;
+        let args = (p.kp, p.ki, p.kd, p.tf, p.out_max, p.tt.is_some(), p.tt);
+        (py.get_type::<PyPid>(), args)
+    }
+
+    /// Exact (shortest round-trip) numbers: `eval(repr(pid)) == pid` (with `inf` defined).
     fn __repr__(&self) -> String {
         let p = &self.inner;
+        let tt = match p.tt {
+            Some(t) => format!("tt={t:?}"),
+            None => "anti_windup=False".to_owned(),
+        };
         format!(
-            "Pid(kp={}, ki={}, kd={}, tf={}, out_max={}, tt={})",
-            p.kp,
-            p.ki,
-            p.kd,
-            p.tf,
-            p.out_max,
-            p.tt.map_or("None".to_owned(), |t| t.to_string())
+            "Pid(kp={:?}, ki={:?}, kd={:?}, tf={:?}, out_max={:?}, {tt})",
+            p.kp, p.ki, p.kd, p.tf, p.out_max
         )
     }
 }

@@ -9,44 +9,46 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::IntoPyDict;
 
+// Module `dip`, where the package exports them: pickle finds a class by its module and
+// name, and Dask or a process pool sends a worker's error back pickled.
 create_exception!(
-    _core,
+    dip,
     DipError,
     PyValueError,
     "Base of every error dip raises (a ValueError)."
 );
 create_exception!(
-    _core,
+    dip,
     InvalidParameterError,
     DipError,
     "An argument is outside its valid range or not finite."
 );
 create_exception!(
-    _core,
+    dip,
     ShapeError,
     DipError,
     "An array argument has the wrong shape."
 );
 create_exception!(
-    _core,
+    dip,
     MassMatrixError,
     DipError,
     "The mass matrix is not (safely) positive definite."
 );
 create_exception!(
-    _core,
+    dip,
     NotStabilizableError,
     DipError,
     "(A, B) has an unstable mode that B cannot reach."
 );
 create_exception!(
-    _core,
+    dip,
     RiccatiError,
     DipError,
     "The Riccati equation has no accurate stabilizing solution."
 );
 create_exception!(
-    _core,
+    dip,
     NotEquilibriumError,
     DipError,
     "The linearization point is not an equilibrium."

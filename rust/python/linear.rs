@@ -1,19 +1,69 @@
 //! `dip.LinearModel`, `lqr`, `dlqr`, `c2d`.
 
 use super::convert::*;
+use super::value::{hash_floats, short_float};
+use crate::error::Error;
 use crate::linear::LinearModel as RsLinear;
+use crate::model::InputKind;
 use crate::{discretize, lqr};
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
+use std::hash::{Hash, Hasher};
 
 /// A linear state-space model.
-#[pyclass(name = "LinearModel", module = "dip", frozen)]
+#[pyclass(name = "LinearModel", module = "dip", frozen, eq, hash)]
+#[derive(PartialEq)]
 pub struct PyLinear {
     pub(crate) inner: RsLinear,
     pub(crate) x_eq: Option<Vec<f64>>,
     pub(crate) u_eq: Option<Vec<f64>>,
     pub(crate) input: Option<&'static str>,
+}
+
+impl Hash for PyLinear {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        let l = &self.inner;
+        for m in [&l.a, &l.b, &l.c, &l.d] {
+            m.shape().hash(state);
+            hash_floats(state, m.iter().copied());
+        }
+        for v in [&self.x_eq, &self.u_eq] {
+            v.as_ref().map(Vec::len).hash(state);
+            hash_floats(state, v.iter().flatten().copied());
+        }
+        self.input.hash(state);
+    }
+}
+
+/// What `LinearModel.__reduce__` pickles: `A, B, C, D`, the equilibrium and the input kind.
+type LinearState<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Option<Bound<'py, PyArray1<f64>>>,
+    Option<Bound<'py, PyArray1<f64>>>,
+    Option<&'static str>,
+);
+
+/// An equilibrium vector of `len` entries (`x_eq` or `u_eq`), finite.
+fn equilibrium(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    len: usize,
+) -> PyResult<Option<Vec<f64>>> {
+    let Some(obj) = obj else { return Ok(None) };
+    let (shape, v) = float_array(obj, name)?;
+    if shape != [len] {
+        return Err(to_py_err(Error::shape(
+            name,
+            format!("({len},)"),
+            crate::sweep::shape_text(&shape),
+        )));
+    }
+    crate::error::check_finite(name, &v).py()?;
+    Ok(Some(v))
 }
 
 #[pymethods]
@@ -129,9 +179,54 @@ impl PyLinear {
         })
     }
 
+    /// Rebuilds a model from the state `__reduce__` gives (pickle, copy), validated as the
+    /// constructor and `Model.linearize` validate.
+    #[staticmethod]
+    #[allow(non_snake_case)]
+    #[pyo3(signature = (A, B, C, D, x_eq, u_eq, input))]
+    fn _from_state(
+        A: &Bound<'_, PyAny>,
+        B: &Bound<'_, PyAny>,
+        C: &Bound<'_, PyAny>,
+        D: &Bound<'_, PyAny>,
+        x_eq: Option<&Bound<'_, PyAny>>,
+        u_eq: Option<&Bound<'_, PyAny>>,
+        input: Option<&str>,
+    ) -> PyResult<Self> {
+        let mut lin = Self::new(A, B, Some(C), Some(D))?;
+        let (n, m, _) = lin.inner.dims();
+        lin.x_eq = equilibrium(x_eq, "x_eq", n)?;
+        lin.u_eq = equilibrium(u_eq, "u_eq", m)?;
+        lin.input = input.map(input_kind).transpose()?.map(InputKind::name);
+        Ok(lin)
+    }
+
+    /// Pickled as its exact matrices, equilibrium and input kind.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, LinearState<'py>)> {
+        let rebuild = py.get_type::<PyLinear>().getattr("_from_state")?;
+        let state = (
+            self.a(py)?,
+            self.b(py)?,
+            self.c(py)?,
+            self.d(py)?,
+            self.x_eq(py),
+            self.u_eq(py),
+            self.input,
+        );
+        Ok((rebuild, state))
+    }
+
     fn __repr__(&self) -> String {
         let (n, m, p) = self.inner.dims();
-        format!("LinearModel(nstates={n}, ninputs={m}, noutputs={p})")
+        let mut r = format!("LinearModel(nstates={n}, ninputs={m}, noutputs={p}");
+        if let Some(input) = self.input {
+            r += &format!(", input='{input}'");
+        }
+        if let Some(x) = &self.x_eq {
+            let x: Vec<String> = x.iter().map(|&v| short_float(v)).collect();
+            r += &format!(", x_eq=[{}]", x.join(", "));
+        }
+        r + ")"
     }
 }
 

@@ -13,6 +13,7 @@ mod model;
 mod sim;
 mod sweep;
 mod tune;
+mod value;
 
 use convert::*;
 use linear::*;

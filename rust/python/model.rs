@@ -2,11 +2,15 @@
 
 use super::convert::*;
 use super::linear::PyLinear;
+use super::value::{hash_floats, short_float};
+use crate::error::check_nonneg;
 use crate::linearize;
 use crate::model::{LinkParams, Model as RsModel, State, Vec2};
+use crate::sweep::{model_from_params, model_params};
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
+use std::hash::{Hash, Hasher};
 
 /// The state `x`, the input `u` (zero if absent) and its kind, checked.
 fn state_input(
@@ -36,11 +40,33 @@ impl PyModel {
 }
 
 /// The pendulum model (see `dip.Model` in the stubs for the full documentation).
-#[pyclass(name = "Model", module = "dip", frozen, skip_from_py_object)]
-#[derive(Clone)]
+///
+/// Equal models have the same coefficients, frictions, link lengths and label (the preset
+/// or constructor they came from); models are immutable and hashable.
+#[pyclass(name = "Model", module = "dip", frozen, eq, hash, skip_from_py_object)]
+#[derive(Clone, PartialEq)]
 pub struct PyModel {
     pub(crate) inner: RsModel,
     pub(crate) label: String,
+}
+
+impl Hash for PyModel {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        hash_floats(state, model_params(&self.inner));
+        let lengths = self.inner.lengths();
+        lengths.is_some().hash(state);
+        hash_floats(state, lengths.into_iter().flat_map(|(l1, l2)| [l1, l2]));
+        self.label.hash(state);
+    }
+}
+
+/// `name=value` for the arguments that differ from their defaults, exactly (shortest
+/// round-trip form, so that two different models never share a label).
+fn non_default(args: &[(&str, f64, f64)]) -> String {
+    args.iter()
+        .filter(|(_, v, default)| v.to_bits() != default.to_bits())
+        .map(|(name, v, _)| format!(", {name}={v:?}"))
+        .collect()
 }
 
 #[pymethods]
@@ -50,7 +76,7 @@ impl PyModel {
     fn paper() -> Self {
         PyModel {
             inner: RsModel::paper(),
-            label: "paper".into(),
+            label: "paper()".into(),
         }
     }
 
@@ -69,7 +95,10 @@ impl PyModel {
         Ok(PyModel {
             // Every error names one of the seven arguments (an overflowing m l^2 included).
             inner: RsModel::rods(m1, m2, l1, l2, g, b1, b2).py()?,
-            label: format!("uniform_rods(m1={m1}, m2={m2}, l1={l1}, l2={l2})"),
+            label: format!(
+                "uniform_rods(m1={m1:?}, m2={m2:?}, l1={l1:?}, l2={l2:?}{})",
+                non_default(&[("g", g, 9.81), ("b1", b1, 0.0), ("b2", b2, 0.0)])
+            ),
         })
     }
 
@@ -142,7 +171,7 @@ impl PyModel {
     fn with_friction(&self, b1: f64, b2: f64) -> PyResult<Self> {
         Ok(PyModel {
             inner: self.inner.with_friction(b1, b2).py()?,
-            label: format!("{}.with_friction({b1}, {b2})", self.label),
+            label: format!("{}.with_friction({b1:?}, {b2:?})", self.label),
         })
     }
 
@@ -286,11 +315,43 @@ impl PyModel {
         })
     }
 
+    /// Rebuilds a model from the state `__reduce__` gives (pickle, copy), validated as
+    /// every model is.
+    #[staticmethod]
+    fn _from_state(label: String, params: [f64; 8], lengths: Option<(f64, f64)>) -> PyResult<Self> {
+        let mut inner = model_from_params(&params).py()?;
+        if let Some((l1, l2)) = lengths {
+            check_nonneg("l1", l1).py()?;
+            check_nonneg("l2", l2).py()?;
+        }
+        inner.lengths = lengths;
+        Ok(PyModel { inner, label })
+    }
+
+    /// Pickled as its exact numbers and label, rebuilt by `Model._from_state`.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, (String, [f64; 8], Option<(f64, f64)>))> {
+        let rebuild = py.get_type::<PyModel>().getattr("_from_state")?;
+        let state = (
+            self.label.clone(),
+            model_params(&self.inner),
+            self.inner.lengths(),
+        );
+        Ok((rebuild, state))
+    }
+
     fn __repr__(&self) -> String {
-        let [p1, p2, p3, p4, p5] = self.inner.coefficients();
-        let [b1, b2] = self.inner.friction();
+        let [p1, p2, p3, p4, p5] = self.inner.coefficients().map(short_float);
+        let [b1, b2] = self.inner.friction().map(short_float);
+        let p6 = match self.inner.p6() {
+            0.0 => String::new(),
+            p6 => format!(", p6={}", short_float(p6)),
+        };
         format!(
-            "Model.{} [p1={p1}, p2={p2}, p3={p3}, p4={p4}, p5={p5}, b1={b1}, b2={b2}]",
+            "Model.{} [p1={p1}, p2={p2}, p3={p3}, p4={p4}, p5={p5}{p6}, b1={b1}, b2={b2}]",
             self.label
         )
     }

@@ -7,8 +7,10 @@ use crate::error::Error;
 use crate::model::InputKind;
 use crate::sim::{simulate_with, SimConfig, Status};
 use nalgebra::Matrix2x4;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{Ix1, Ix2, PyArray, PyArray1, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
+use pyo3::basic::CompareOp;
 use pyo3::prelude::*;
+use pyo3::types::PyTuple;
 
 /// A logged run.
 #[pyclass(name = "Trajectory", module = "dip", frozen)]
@@ -51,6 +53,76 @@ pub struct PyTrajectory {
     voltage: Option<Py<PyArray2<f64>>>,
 }
 
+/// Whether two float arrays have the same shape and values, NaN equal to NaN (so that a
+/// trajectory equals its pickled copy whatever it holds).
+fn same_values<D: numpy::ndarray::Dimension>(
+    a: &Bound<'_, PyArray<f64, D>>,
+    b: &Bound<'_, PyArray<f64, D>>,
+) -> PyResult<bool> {
+    if a.shape() != b.shape() {
+        return Ok(false);
+    }
+    let (a, b) = (a.try_readonly()?, b.try_readonly()?);
+    let same = |(x, y): (&f64, &f64)| x == y || (x.is_nan() && y.is_nan());
+    Ok(a.as_array().iter().zip(b.as_array().iter()).all(same))
+}
+
+fn same_pairs(
+    py: Python<'_>,
+    a: &Option<Py<PyArray2<f64>>>,
+    b: &Option<Py<PyArray2<f64>>>,
+) -> PyResult<bool> {
+    match (a, b) {
+        (None, None) => Ok(true),
+        (Some(a), Some(b)) => same_values(a.bind(py), b.bind(py)),
+        _ => Ok(false),
+    }
+}
+
+/// The status name among the simulator's, as the static string a trajectory holds.
+fn status_name(name: &str) -> PyResult<&'static str> {
+    let all = [
+        Status::Completed,
+        Status::NonFinite { t: 0.0 },
+        Status::AngleLimit { t: 0.0, joint: 1 },
+        Status::Interrupted { t: 0.0 },
+    ]
+    .map(|s| s.name());
+    all.into_iter().find(|n| *n == name).ok_or_else(|| {
+        to_py_err(Error::invalid(
+            "status",
+            format!("{name:?}"),
+            &format!("one of {}", all.join(", ")),
+        ))
+    })
+}
+
+/// A float array of exactly `shape`, copied (a fresh C-contiguous array the trajectory owns).
+fn owned_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+    shape: &[usize],
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (got, v) = float_array(obj, name)?;
+    if got != shape {
+        return Err(to_py_err(Error::shape(
+            name,
+            crate::sweep::shape_text(shape),
+            crate::sweep::shape_text(&got),
+        )));
+    }
+    Ok(PyArray1::from_vec(obj.py(), v))
+}
+
+fn owned_pairs(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    n: usize,
+) -> PyResult<Option<Py<PyArray2<f64>>>> {
+    obj.map(|o| Ok(owned_array(o, name, &[n, 2])?.reshape([n, 2])?.unbind()))
+        .transpose()
+}
+
 #[pymethods]
 impl PyTrajectory {
     fn __len__(&self) -> usize {
@@ -59,12 +131,119 @@ impl PyTrajectory {
 
     fn __repr__(&self) -> String {
         format!(
-            "Trajectory(samples={}, steps={}, t_final={}, status={:?})",
+            "Trajectory(samples={}, steps={}, t_final={:?}, status='{}', input='{}')",
             self.__len__(),
             self.steps,
             self.t_final,
-            self.status
+            self.status,
+            self.input
         )
+    }
+
+    /// Equal: the same values everywhere (arrays element by element, NaN equal to NaN).
+    /// Not hashable: its arrays can be changed in place.
+    fn __richcmp__(
+        &self,
+        py: Python<'_>,
+        other: &Bound<'_, PyAny>,
+        op: CompareOp,
+    ) -> PyResult<Py<PyAny>> {
+        let Ok(other) = other.cast::<PyTrajectory>() else {
+            return Ok(py.NotImplemented());
+        };
+        let equal = self.equals(py, other.get())?;
+        match op {
+            CompareOp::Eq => Ok(equal.into_pyobject(py)?.to_owned().into_any().unbind()),
+            CompareOp::Ne => Ok((!equal).into_pyobject(py)?.to_owned().into_any().unbind()),
+            _ => Ok(py.NotImplemented()),
+        }
+    }
+
+    /// Rebuilds a trajectory from the state `__reduce__` gives (pickle, copy): every array
+    /// checked for its shape and copied.
+    #[staticmethod]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (t, x, u, status, message, steps, t_final, x_final, input, torque, current,
+                        voltage))]
+    fn _from_state(
+        t: &Bound<'_, PyAny>,
+        x: &Bound<'_, PyAny>,
+        u: &Bound<'_, PyAny>,
+        status: &str,
+        message: String,
+        steps: usize,
+        t_final: f64,
+        x_final: &Bound<'_, PyAny>,
+        input: &str,
+        torque: &Bound<'_, PyAny>,
+        current: Option<&Bound<'_, PyAny>>,
+        voltage: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let (shape, _) = float_array(t, "t")?;
+        let [n] = shape[..] else {
+            return Err(to_py_err(Error::shape(
+                "t",
+                "(n,)",
+                crate::sweep::shape_text(&shape),
+            )));
+        };
+        Ok(PyTrajectory {
+            t: owned_array(t, "t", &[n])?.unbind(),
+            x: owned_array(x, "x", &[n, 4])?.reshape([n, 4])?.unbind(),
+            u: owned_array(u, "u", &[n, 2])?.reshape([n, 2])?.unbind(),
+            status: status_name(status)?,
+            message,
+            steps,
+            t_final,
+            x_final: owned_array(x_final, "x_final", &[4])?.unbind(),
+            input: input_kind(input)?.name(),
+            torque: owned_array(torque, "torque", &[n, 2])?
+                .reshape([n, 2])?
+                .unbind(),
+            current: owned_pairs(current, "current", n)?,
+            voltage: owned_pairs(voltage, "voltage", n)?,
+        })
+    }
+
+    /// Pickled as its fields (the arrays as numpy arrays).
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let rebuild = py.get_type::<PyTrajectory>().getattr("_from_state")?;
+        let state = (
+            self.t.clone_ref(py),
+            self.x.clone_ref(py),
+            self.u.clone_ref(py),
+            self.status,
+            self.message.clone(),
+            self.steps,
+            self.t_final,
+            self.x_final.clone_ref(py),
+            self.input,
+            self.torque.clone_ref(py),
+            self.current.as_ref().map(|a| a.clone_ref(py)),
+            self.voltage.as_ref().map(|a| a.clone_ref(py)),
+        );
+        Ok((rebuild, state.into_pyobject(py)?))
+    }
+}
+
+impl PyTrajectory {
+    fn equals(&self, py: Python<'_>, o: &PyTrajectory) -> PyResult<bool> {
+        let scalars = self.status == o.status
+            && self.message == o.message
+            && self.steps == o.steps
+            && (self.t_final == o.t_final || (self.t_final.is_nan() && o.t_final.is_nan()))
+            && self.input == o.input;
+        Ok(scalars
+            && same_values::<Ix1>(self.t.bind(py), o.t.bind(py))?
+            && same_values::<Ix2>(self.x.bind(py), o.x.bind(py))?
+            && same_values::<Ix2>(self.u.bind(py), o.u.bind(py))?
+            && same_values::<Ix1>(self.x_final.bind(py), o.x_final.bind(py))?
+            && same_values::<Ix2>(self.torque.bind(py), o.torque.bind(py))?
+            && same_pairs(py, &self.current, &o.current)?
+            && same_pairs(py, &self.voltage, &o.voltage)?)
     }
 }
 

@@ -1,0 +1,310 @@
+"""What users expect of Python objects: pickle (also in a fresh interpreter, as Dask and
+process pools ship them), copy, equality by value, hashing, a short repr, and documentation
+on the compiled objects that matches the stub."""
+
+import copy
+import operator
+import pickle
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import dip
+import dip._core
+
+MAXON = dip.Motor.maxon_re25_gp32a()
+
+
+def _models():
+    return {
+        "paper": dip.Model.paper(),
+        "rods": dip.Model.uniform_rods(0.7, 0.3, 1.1, 0.9, g=9.7, b1=0.01, b2=0.02),
+        "links": dip.Model.from_links(
+            m1=0.4, l1=0.9, c1=0.41, I1=0.03, m2=0.6, l2=1.2, c2=0.55, I2=0.07, b1=0.1
+        ),
+        "coefficients": dip.Model.from_coefficients(0.3, 0.2, 0.1, 3.0, 2.0, b2=0.05),
+        "motors": dip.Model.uniform_rods().with_motors(MAXON),
+        "motor_pair": dip.Model.paper().with_motors((MAXON, dip.Motor.paper())),
+        "friction": dip.Model.uniform_rods().with_friction(0.1, 1 / 3),
+    }
+
+
+def _motors():
+    return {
+        "paper": dip.Motor.paper(),
+        "maxon": dip.Motor.maxon_re25_gp32a(),
+        "new": dip.Motor(L=1e-3, R=2.5, km=0.03, kb=0.031, J=1e-6, B=1e-7, n=10.0, v_max=12.0),
+        "speed_tf": dip.Motor.from_speed_tf(
+            L=2.5e-4, km=0.0235, kb=0.0235, den=[1.0, 8.1e3, 1.2e5]
+        ),
+        "geared": MAXON.with_gear(120.0).with_supply(0.1 + 0.2),
+    }
+
+
+def _pids():
+    lin = dip.Model.paper().linearize()
+    K = dip.lqr(lin.A, lin.B, np.diag([1.0, 0.0, 1.0, 0.0]), np.eye(2))[0]
+    p1, p2 = dip.tune_pid(lin, K, wc=2.0)
+    return {
+        "p": dip.Pid(1.0),
+        "full": dip.Pid(2.0, 0.5, 0.1, 0.01, out_max=3.0, tt=0.2),
+        "default_tt": dip.Pid(2.0, 0.5, 0.1),
+        "no_anti_windup": dip.Pid(1.5, 0.3, anti_windup=False),
+        "tuned1": p1,
+        "tuned2": p2,
+    }
+
+
+def _linear_models():
+    m = dip.Model.paper()
+    lin = m.linearize()
+    return {
+        "upright": lin,
+        "joint": dip.Model.uniform_rods().linearize([0.3, 0.0, -0.2, 0.0], input="joint"),
+        "matrices": dip.LinearModel([[0.0, 1.0], [2.0, -0.1]], [[0.0], [1.0]]),
+        "cd": dip.LinearModel(np.eye(3), np.ones((3, 2)), np.ones((1, 3)), [[0.5, -0.0]]),
+        "closed_loop": lin.closed_loop(np.arange(8.0).reshape(2, 4) / 10),
+    }
+
+
+def _trajectories():
+    m = dip.Model.paper()
+    lin = m.linearize()
+    K = dip.lqr(lin.A, lin.B, np.diag([1.0, 0.0, 1.0, 0.0]), np.eye(2))[0]
+    x0 = [0.1, 0.0, -0.05, 0.0]
+    return {
+        "lqr": dip.simulate(m, x0, 0.5, 1e-3, K=K),
+        "open_loop_falls": dip.simulate(m, x0, 5.0, 1e-3, angle_limit=0.5, log_every=7),
+        "motors": dip.simulate(
+            dip.Model.uniform_rods(), x0, 0.05, 1e-4, K=K, motors=MAXON, input="joint"
+        ),
+    }
+
+
+def _one_of_each():
+    objs = {}
+    for kind, make in (
+        ("Model", _models),
+        ("Motor", _motors),
+        ("Pid", _pids),
+        ("LinearModel", _linear_models),
+        ("Trajectory", _trajectories),
+    ):
+        for name, obj in make().items():
+            objs[f"{kind}-{name}"] = obj
+    return objs
+
+
+OBJECTS = _one_of_each()
+
+
+def _state(obj):
+    """Everything observable about an object, as bytes where floats are (bit for bit)."""
+    if isinstance(obj, dip.Model):
+        x = np.array([0.3, -0.2, 0.1, 0.4])
+        return (
+            repr(obj),
+            obj.coefficients.tobytes(),
+            obj.friction.tobytes(),
+            obj.lengths,
+            obj.deriv(x, [0.1, 0.2]).tobytes(),
+            obj.mass_matrix(x).tobytes(),
+        )
+    if isinstance(obj, dip.Motor):
+        names = ("L", "R", "km", "kb", "J", "B", "n", "v_max")
+        return tuple(np.float64(getattr(obj, n)).tobytes() for n in names)
+    if isinstance(obj, dip.Pid):
+        names = ("kp", "ki", "kd", "tf", "out_max")
+        return (*(np.float64(getattr(obj, n)).tobytes() for n in names), obj.tt)
+    if isinstance(obj, dip.LinearModel):
+        arrays = [obj.A, obj.B, obj.C, obj.D, obj.x_eq, obj.u_eq]
+        return (obj.input, *(None if a is None else (a.shape, a.tobytes()) for a in arrays))
+    if isinstance(obj, dip.Trajectory):
+        names = ("t", "x", "u", "x_final", "torque", "current", "voltage")
+        arrays = [getattr(obj, n) for n in names]
+        scalars = (obj.status, obj.message, obj.steps, obj.t_final, obj.input, len(obj))
+        return (*scalars, *(None if a is None else (a.shape, a.tobytes()) for a in arrays))
+    raise TypeError(type(obj))
+
+
+@pytest.mark.parametrize("name", sorted(OBJECTS))
+@pytest.mark.parametrize("protocol", range(pickle.HIGHEST_PROTOCOL + 1))
+def test_pickle_round_trip_is_equal_bit_for_bit(name, protocol):
+    obj = OBJECTS[name]
+    back = pickle.loads(pickle.dumps(obj, protocol=protocol))
+    assert type(back) is type(obj)
+    assert back == obj
+    assert _state(back) == _state(obj)
+
+
+@pytest.mark.parametrize("name", sorted(OBJECTS))
+def test_copy_and_deepcopy_are_equal(name):
+    obj = OBJECTS[name]
+    for c in (copy.copy(obj), copy.deepcopy(obj)):
+        assert type(c) is type(obj)
+        assert c == obj
+        assert _state(c) == _state(obj)
+
+
+def test_a_deep_copied_trajectory_owns_its_arrays():
+    traj = OBJECTS["Trajectory-lqr"]
+    c = copy.deepcopy(traj)
+    c.x[0, 0] = 99.0
+    assert traj.x[0, 0] != 99.0
+    assert c != traj
+
+
+def test_pickles_load_in_a_fresh_interpreter():
+    """The pickles name importable objects: a new process loads them and sends them back."""
+    data = pickle.dumps(OBJECTS)
+    code = (
+        "import pickle, sys; objs = pickle.loads(sys.stdin.buffer.read()); "
+        "assert 'dip' in sys.modules; sys.stdout.buffer.write(pickle.dumps(objs))"
+    )
+    res = subprocess.run(
+        [sys.executable, "-c", code], input=data, capture_output=True, check=False, timeout=120
+    )
+    assert res.returncode == 0, res.stderr.decode()
+    back = pickle.loads(res.stdout)
+    assert back.keys() == OBJECTS.keys()
+    for name, obj in OBJECTS.items():
+        assert back[name] == obj, name
+        assert _state(back[name]) == _state(obj), name
+
+
+def test_errors_pickle_across_processes():
+    """Dask and process pools send a worker's exception back pickled."""
+    errors = [dip.InvalidParameterError("invalid dt = -1: expected > 0"), dip.ShapeError("x")]
+    try:
+        dip.simulate(dip.Model.paper(), [0.0] * 4, 1.0, -1.0)
+    except dip.DipError as e:
+        errors.append(e)
+    code = (
+        "import pickle, sys; errs = pickle.loads(sys.stdin.buffer.read()); "
+        "sys.stdout.buffer.write(pickle.dumps([(type(e).__name__, str(e)) for e in errs]))"
+    )
+    res = subprocess.run(
+        [sys.executable, "-c", code],
+        input=pickle.dumps(errors),
+        capture_output=True,
+        check=False,
+        timeout=120,
+    )
+    assert res.returncode == 0, res.stderr.decode()
+    assert pickle.loads(res.stdout) == [(type(e).__name__, str(e)) for e in errors]
+    for e in errors:
+        back = pickle.loads(pickle.dumps(e))
+        assert type(back) is type(e) and str(back) == str(e)
+        assert isinstance(back, dip.DipError) and isinstance(back, ValueError)
+
+
+# ------------------------------------------------------------------------- equality, hash
+
+
+def _pairs_that_differ():
+    m = dip.Model.uniform_rods()
+    lin = dip.Model.paper().linearize()
+    traj = OBJECTS["Trajectory-lqr"]
+    return [
+        (m, m.with_friction(0.0, 1e-300)),
+        (m, dip.Model.uniform_rods(m1=np.nextafter(0.5, 1.0))),
+        (m.with_motors(MAXON), m.with_motors(MAXON.with_gear(87.0))),
+        # The same numbers under another name: the label is part of the value.
+        (
+            dip.Model.from_coefficients(*dip.Model.paper().coefficients),
+            dip.Model.from_coefficients(*dip.Model.paper().coefficients).with_friction(0, 0),
+        ),
+        (MAXON, MAXON.with_supply(6.5)),
+        (dip.Pid(1.0, 0.5), dip.Pid(1.0, 0.5, out_max=10.0)),
+        (dip.Pid(1.0, 0.5), dip.Pid(1.0, 0.5, anti_windup=False)),
+        (lin, dip.LinearModel(lin.A, lin.B, lin.C, lin.D)),  # no equilibrium
+        (lin, dip.Model.paper().linearize(input="joint")),
+        (traj, dip.simulate(dip.Model.paper(), [0.1, 0.0, -0.05, 0.0], 0.5, 1e-3)),
+    ]
+
+
+@pytest.mark.parametrize("name", sorted(OBJECTS))
+def test_equal_by_value_not_by_identity(name):
+    obj = OBJECTS[name]
+    again = _one_of_each()[name]
+    assert again is not obj
+    assert operator.eq(again, obj) and not operator.ne(again, obj)
+    assert obj != 1 and not operator.eq(obj, "x")
+    assert obj != object()
+
+
+@pytest.mark.parametrize("a, b", _pairs_that_differ())
+def test_objects_that_differ_in_one_value_are_unequal(a, b):
+    assert operator.ne(a, b) and not operator.eq(a, b)
+
+
+def test_the_paper_preset_equals_itself():
+    assert dip.Model.paper() == dip.Model.paper()
+    assert dip.Motor.paper() == dip.Motor.paper()
+    assert dip.Model.paper().linearize() == dip.Model.paper().linearize()
+
+
+@pytest.mark.parametrize("cls", [dip.Model, dip.Motor, dip.Pid, dip.LinearModel])
+def test_frozen_value_objects_hash_by_value(cls):
+    objs = [o for o in OBJECTS.values() if type(o) is cls]
+    again = [o for o in _one_of_each().values() if type(o) is cls]
+    assert [hash(a) for a in again] == [hash(o) for o in objs]
+    assert len(set(objs) | set(again)) == len(objs)
+    assert {o: i for i, o in enumerate(objs)}[again[-1]] == len(objs) - 1
+
+
+def test_signed_zeros_are_equal_and_hash_alike():
+    """0.0 == -0.0, so their hashes must agree too."""
+    a = dip.LinearModel([[0.0]], [[1.0]])
+    b = dip.LinearModel([[-0.0]], [[1.0]])
+    assert a == b and hash(a) == hash(b)
+    p, q = dip.Pid(1.0, 0.0, 0.0), dip.Pid(1.0, -0.0, 0.0)
+    assert p == q and hash(p) == hash(q)
+
+
+def test_containers_of_arrays_are_not_hashable():
+    """A Trajectory's and the sweep results' arrays can be changed in place."""
+    with pytest.raises(TypeError):
+        hash(OBJECTS["Trajectory-lqr"])
+    assert type(OBJECTS["Trajectory-lqr"]).__hash__ is None
+
+
+# ------------------------------------------------------------------------------- repr
+
+
+@pytest.mark.parametrize("name", sorted(OBJECTS))
+def test_repr_is_short_and_names_the_class(name):
+    obj = OBJECTS[name]
+    r = repr(obj)
+    assert r.startswith(type(obj).__name__), r
+    assert len(r) <= 200, r
+    assert "array(" not in r and "\n" not in r, r
+
+
+@pytest.mark.parametrize("kind", ["Motor", "Pid"])
+def test_repr_of_motors_and_pids_evaluates_to_an_equal_object(kind):
+    for name, obj in OBJECTS.items():
+        if name.startswith(kind + "-"):
+            back = eval(repr(obj), {kind: getattr(dip, kind), "inf": float("inf")})
+            assert back == obj, repr(obj)
+
+
+def test_repr_of_a_model_shows_its_preset_and_large_values_briefly():
+    assert repr(dip.Model.paper()).startswith("Model.paper")
+    big = dip.Model.uniform_rods(m1=1e-200, m2=1e-200, l1=1e100, l2=1e100)
+    assert "l1=1e100" in repr(big) and "p4=" in repr(big)
+    assert len(repr(big)) < 200, repr(big)
+
+
+def test_repr_of_a_trajectory_and_a_linear_model():
+    traj = OBJECTS["Trajectory-lqr"]
+    assert repr(traj) == (
+        f"Trajectory(samples={len(traj)}, steps={traj.steps}, t_final={traj.t_final!r}, "
+        f"status='completed', input='generalized')"
+    )
+    assert repr(dip.Model.paper().linearize()) == (
+        "LinearModel(nstates=4, ninputs=2, noutputs=2, input='generalized', "
+        "x_eq=[0.0, 0.0, 0.0, 0.0])"
+    )
