@@ -13,6 +13,7 @@ import pytest
 
 import dip
 import dip._core
+from dip.sweep import SweepInterrupted
 
 MAXON = dip.Motor.maxon_re25_gp32a()
 
@@ -308,3 +309,107 @@ def test_repr_of_a_trajectory_and_a_linear_model():
         "LinearModel(nstates=4, ninputs=2, noutputs=2, input='generalized', "
         "x_eq=[0.0, 0.0, 0.0, 0.0])"
     )
+
+
+# ------------------------------------------------------------------ Python result classes
+
+
+@pytest.fixture(scope="module")
+def sweep_objects():
+    m = dip.Model.paper()
+    res = dip.simulate_batch(
+        m,
+        np.zeros(4) + [[0.1, 0, 0, 0], [0.3, 0, 0, 0], [3.0, 0, 0, 0]],
+        0.3,
+        1e-3,
+        angle_limit=1.0,
+        progress=False,
+        log_every=50,
+    )
+    roa = dip.region_of_attraction(
+        m, np.linspace(-0.4, 0.4, 5), np.linspace(-0.2, 0.2, 3), t_end=0.3, progress=False
+    )
+    hm = dip.min_gear_ratio_map(
+        [0.3, 0.5], t_end=0.2, dt=1e-4, n_lo=20.0, n_hi=400.0, tol=0.2, progress=False
+    )
+    return {"SweepResult": res, "RegionOfAttraction": roa, "HoldingMap": hm}
+
+
+def _same_arrays(a, b):
+    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
+
+
+@pytest.mark.parametrize("kind", ["SweepResult", "RegionOfAttraction", "HoldingMap"])
+def test_sweep_results_pickle_copy_and_compare_by_value(sweep_objects, kind):
+    obj = sweep_objects[kind]
+    assert type(obj).__name__ == kind
+    for back in (
+        pickle.loads(pickle.dumps(obj)),
+        copy.copy(obj),
+        copy.deepcopy(obj),
+    ):
+        assert operator.eq(back, obj) and not operator.ne(back, obj)
+        for field, value in vars(obj).items():
+            other = getattr(back, field)
+            if isinstance(value, np.ndarray):
+                assert _same_arrays(value, other), field
+    assert obj != 1
+    with pytest.raises(TypeError):
+        hash(obj)
+
+
+def test_sweep_results_that_differ_are_unequal(sweep_objects):
+    res = sweep_objects["SweepResult"]
+    c = copy.deepcopy(res)
+    c.cost[0] = np.nextafter(c.cost[0], np.inf)
+    assert c != res
+    c = copy.deepcopy(res)
+    c.spec["dt"] = 2e-3
+    assert c != res
+    roa = copy.deepcopy(sweep_objects["RegionOfAttraction"])
+    roa.controller = "motors"
+    assert roa != sweep_objects["RegionOfAttraction"]
+    hm = copy.deepcopy(sweep_objects["HoldingMap"])
+    hm.motor = MAXON.with_supply(7.0)
+    assert hm != sweep_objects["HoldingMap"]
+
+
+def test_sweep_results_pickle_in_a_fresh_interpreter(sweep_objects):
+    code = (
+        "import pickle, sys; objs = pickle.loads(sys.stdin.buffer.read()); "
+        "sys.stdout.buffer.write(pickle.dumps(objs))"
+    )
+    res = subprocess.run(
+        [sys.executable, "-c", code],
+        input=pickle.dumps(sweep_objects),
+        capture_output=True,
+        check=False,
+        timeout=120,
+    )
+    assert res.returncode == 0, res.stderr.decode()
+    assert pickle.loads(res.stdout) == sweep_objects
+
+
+@pytest.mark.parametrize("kind", ["SweepResult", "RegionOfAttraction", "HoldingMap"])
+def test_sweep_result_reprs_are_short(sweep_objects, kind):
+    r = repr(sweep_objects[kind])
+    assert r.startswith(kind + "(")
+    assert len(r) <= 300, r
+    assert "array(" not in r and "\n" not in r, r
+
+
+def test_region_of_attraction_repr_summarises_the_grid(sweep_objects):
+    r = repr(sweep_objects["RegionOfAttraction"])
+    assert "controller='lqr'" in r and "5x3" in r and "recovered=" in r
+
+
+def test_sweep_interrupted_keeps_its_result_and_message_through_pickle(sweep_objects):
+    res = sweep_objects["SweepResult"]
+    e = SweepInterrupted(res)
+    back = pickle.loads(pickle.dumps(e))
+    assert type(back) is SweepInterrupted
+    assert str(back) == str(e) == "sweep interrupted: 3 of 3 runs finished"
+    assert back.result == res
+    e = SweepInterrupted(None, "stopped by the user")
+    back = pickle.loads(pickle.dumps(e))
+    assert str(back) == "stopped by the user" and back.result is None

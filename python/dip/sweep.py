@@ -135,9 +135,64 @@ class SweepInterrupted(KeyboardInterrupt):
         super().__init__(message)
         self.result = result
 
+    def __reduce__(self):
+        # BaseException pickles its args, (message,): rebuilt from those alone it would take
+        # the message for the result.
+        return (type(self), (self.result, str(self)), self.__dict__)
 
-@dataclass
-class SweepResult:
+
+def _same(a: Any, b: Any) -> bool:
+    """Value equality for the result classes: arrays of the same shape and dtype with equal
+    elements (NaN, which marks a run that did not run or settle, equals NaN), dicts and
+    sequences item by item, anything else by ``==``."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        if not (isinstance(a, np.ndarray) and isinstance(b, np.ndarray)):
+            return False
+        if a.shape != b.shape or a.dtype != b.dtype:
+            return False
+        nan_ok = a.dtype.kind in "fc"
+        return bool(np.array_equal(a, b, equal_nan=nan_ok))
+    if isinstance(a, dict) or isinstance(b, dict):
+        return (
+            isinstance(a, dict)
+            and isinstance(b, dict)
+            and a.keys() == b.keys()
+            and all(_same(a[k], b[k]) for k in a)
+        )
+    if isinstance(a, (tuple, list)) or isinstance(b, (tuple, list)):
+        return type(a) is type(b) and len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return bool(a == b)
+
+
+class _ValueEquality:
+    """``==`` field by field with :func:`_same`. The arrays can be changed in place, so the
+    classes are not hashable (``__hash__`` is None)."""
+
+    def __eq__(self, other: object) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return all(_same(getattr(self, f), getattr(other, f)) for f in self.__dataclass_fields__)
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _span(a: Any) -> str:
+    """``[min, max]`` of an array, briefly (``[]`` when it is empty or all NaN)."""
+    a = np.asarray(a, dtype=float)
+    finite = a[np.isfinite(a)]
+    if finite.size == 0:
+        return "[]"
+    return f"[{finite.min():.4g}, {finite.max():.4g}]"
+
+
+def _grid(shape: tuple) -> str:
+    return "x".join(str(n) for n in shape) or "1"
+
+
+@dataclass(eq=False, repr=False)
+class SweepResult(_ValueEquality):
     """Per-run summaries of a batch; every array has the batch ``shape`` in front.
 
     Attributes
@@ -172,6 +227,9 @@ class SweepResult:
         Samples each run logged (only with ``log_every``).
     spec : dict
         The batch's description (:func:`dip.batch_spec`).
+
+    Results pickle and copy; two compare equal when every field does (arrays element by
+    element, NaN equal to NaN); they are not hashable.
     """
 
     shape: tuple
@@ -545,13 +603,14 @@ def tuned_pid(model: Model, K: Any = None, q: Any = None, r: Any = None) -> tupl
     return pid
 
 
-@dataclass
-class RegionOfAttraction:
+@dataclass(eq=False, repr=False)
+class RegionOfAttraction(_ValueEquality):
     """Which initial angles ``(a1[i], a2[j])`` (rates zero) a controller recovers.
 
     ``recovered[i, j]``: the run completed and settled (``settle_time`` finite);
     ``fell[i, j]``: it passed the angle limit (or diverged). ``result`` is the whole
-    :class:`SweepResult` (batch shape ``(len(a1), len(a2))``).
+    :class:`SweepResult` (batch shape ``(len(a1), len(a2))``). Equality and pickling as
+    :class:`SweepResult`.
     """
 
     a1: np.ndarray
@@ -564,7 +623,17 @@ class RegionOfAttraction:
 
     @property
     def fraction_recovered(self) -> float:
+        """The share of the grid's starts that the controller recovers."""
         return float(np.mean(self.recovered))
+
+    def __repr__(self) -> str:
+        return (
+            f"RegionOfAttraction(controller={self.controller!r}, "
+            f"grid={_grid(self.recovered.shape)}, a1={_span(self.a1)}, a2={_span(self.a2)}, "
+            f"recovered={100 * self.fraction_recovered:.1f}%, "
+            f"fell={100 * float(np.mean(self.fell)):.1f}%, "
+            f"done={int(np.sum(self.result.done))}/{self.result.runs})"
+        )
 
 
 def region_of_attraction(
@@ -682,14 +751,15 @@ def region_of_attraction(
     )
 
 
-@dataclass
-class HoldingMap:
+@dataclass(eq=False, repr=False)
+class HoldingMap(_ValueEquality):
     """The smallest gear ratio (``vary="gear"``) or supply voltage (``vary="v_max"``) with
     which two motors hold the arm, per link masses ``(m1, m2)``.
 
     ``value`` is NaN where nothing in ``[lo, hi]`` holds. Bracketing the answer: ``upper``
     holds, ``lower`` (when finite) does not; ``value = upper``. ``done`` says which entries are
-    final (all, unless the sweep was interrupted).
+    final (all, unless the sweep was interrupted). Equality and pickling as
+    :class:`SweepResult`.
     """
 
     vary: str
@@ -702,6 +772,15 @@ class HoldingMap:
     l1: float
     l2: float
     motor: Motor
+
+    def __repr__(self) -> str:
+        found = int(np.sum(np.isfinite(self.value)))
+        return (
+            f"HoldingMap(vary={self.vary!r}, masses={_grid(np.shape(self.value))}, "
+            f"m1={_span(self.m1)}, m2={_span(self.m2)}, value={_span(self.value)}, "
+            f"found={found}/{np.size(self.value)}, done={int(np.sum(self.done))}/"
+            f"{np.size(self.done)}, l1={self.l1!r}, l2={self.l2!r})"
+        )
 
 
 # feasibility::min_gear_ratio's geometric scan: GRID + 1 points from lo to hi.
