@@ -2,11 +2,14 @@
 process pools ship them), copy, equality by value, hashing, a short repr, and documentation
 on the compiled objects that matches the stub."""
 
+import ast
 import copy
+import inspect
 import operator
 import pickle
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,6 +18,7 @@ import dip
 import dip._core
 from dip.sweep import SweepInterrupted
 
+STUB = Path(dip.__file__).with_name("_core.pyi")
 MAXON = dip.Motor.maxon_re25_gp32a()
 
 
@@ -413,3 +417,121 @@ def test_sweep_interrupted_keeps_its_result_and_message_through_pickle(sweep_obj
     e = SweepInterrupted(None, "stopped by the user")
     back = pickle.loads(pickle.dumps(e))
     assert str(back) == "stopped by the user" and back.result is None
+
+
+# ---------------------------------------------------------------------------- docstrings
+
+
+def _stub_docs():
+    """``{qualified name: docstring or None}`` of the stub's functions, classes, methods,
+    properties and documented attributes, and ``{qualified name: ast.FunctionDef}``."""
+    tree = ast.parse(STUB.read_text())
+    docs, defs = {}, {}
+
+    def visit(body, prefix):
+        for i, node in enumerate(body):
+            if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+                name = prefix + node.name
+                docs[name] = ast.get_docstring(node, clean=True)
+                if isinstance(node, ast.ClassDef):
+                    visit(node.body, name + ".")
+                else:
+                    defs[name] = node
+            elif isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+                nxt = body[i + 1] if i + 1 < len(body) else None
+                is_doc = (
+                    isinstance(nxt, ast.Expr)
+                    and isinstance(nxt.value, ast.Constant)
+                    and isinstance(nxt.value.value, str)
+                )
+                if prefix:
+                    docs[prefix + node.target.id] = (
+                        inspect.cleandoc(nxt.value.value) if is_doc else None
+                    )
+
+    visit(tree.body, "")
+    return docs, defs
+
+
+def _compiled(qualname):
+    parts = qualname.split(".")
+    obj = getattr(dip._core, parts[0])
+    if len(parts) == 2:
+        # The descriptor, so that a property's own doc is read, not its value's.
+        obj = inspect.getattr_static(obj, parts[1])
+        if isinstance(obj, staticmethod):
+            obj = obj.__func__
+    return obj
+
+
+@pytest.mark.parametrize("name", sorted(_stub_docs()[0]))
+def test_every_public_object_of_the_extension_has_its_stub_docstring(name):
+    """The Rust doc comment is the text; the stub repeats it word for word."""
+    leaf = name.rsplit(".", 1)[-1]
+    stub_doc, _ = _stub_docs()
+    compiled = _compiled(name)
+    if leaf.startswith("__"):
+        # The constructor is documented by its class; other dunders by Python.
+        assert stub_doc[name] is None, f"{name}: document it on the class instead"
+        return
+    doc = inspect.cleandoc(compiled.__doc__ or "")
+    assert doc, f"{name} has no __doc__"
+    assert stub_doc[name] is not None, f"{name}: the stub has no docstring"
+    assert doc == stub_doc[name], f"{name}: the stub and the compiled docstring differ"
+
+
+def test_every_public_name_of_the_extension_is_documented_in_the_stub():
+    docs, _ = _stub_docs()
+    for name in dir(dip._core):
+        if name.startswith("_"):
+            continue
+        obj = getattr(dip._core, name)
+        assert name in docs, name
+        if isinstance(obj, type) and not issubclass(obj, BaseException):
+            for member in vars(obj):
+                if not member.startswith("_"):
+                    assert f"{name}.{member}" in docs, f"{name}.{member}"
+
+
+def _params(sig):
+    return [
+        (p.name, p.kind)
+        for p in sig.parameters.values()
+        if p.name != "self" and p.kind is not p.VAR_KEYWORD
+    ]
+
+
+def _stub_signature(node, drop_self):
+    args = node.args
+    out = []
+    positional = args.posonlyargs + args.args
+    for a in positional[1:] if drop_self else positional:
+        out.append((a.arg, inspect.Parameter.POSITIONAL_OR_KEYWORD))
+    out += [(a.arg, inspect.Parameter.KEYWORD_ONLY) for a in args.kwonlyargs]
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(_stub_docs()[1]))
+def test_stub_signatures_name_the_compiled_parameters(name):
+    _, defs = _stub_docs()
+    node = defs[name]
+    leaf = name.rsplit(".", 1)[-1]
+    decorators = {d.id for d in node.decorator_list if isinstance(d, ast.Name)}
+    if "property" in decorators or (leaf.startswith("__") and leaf != "__init__"):
+        return
+    compiled = getattr(dip._core, name.split(".")[0]) if leaf == "__init__" else _compiled(name)
+    sig = inspect.signature(compiled)
+    want = _stub_signature(node, drop_self="." in name and "staticmethod" not in decorators)
+    got = [
+        (
+            n,
+            inspect.Parameter.POSITIONAL_OR_KEYWORD
+            if k is inspect.Parameter.POSITIONAL_ONLY
+            else k,
+        )
+        for n, k in _params(sig)
+    ]
+    if node.args.kwarg is not None:  # batch_spec(**kwargs)
+        assert want == got == []
+        return
+    assert got == want, name

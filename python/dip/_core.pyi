@@ -4,6 +4,9 @@ State ``x = [a1, a1', a2, a2']`` (absolute angles from the upward vertical, rad,
 ``input="generalized"``: ``u = [M1, M2]`` acts on ``a1``, ``a2`` (the paper's convention);
 ``input="joint"``: ``u = [t1, t2]`` physical joint torques, ``M1 = t1 - t2``, ``M2 = t2``.
 Array arguments accept anything ``numpy.asarray(..., dtype=float64)`` accepts.
+
+Each docstring here repeats, word for word, the Rust doc comment that is the compiled
+object's ``__doc__`` (``tests/test_objects.py`` checks that they agree): edit both.
 """
 
 from typing import Literal
@@ -20,13 +23,15 @@ F64: TypeAlias = NDArray[np.float64]
 C128: TypeAlias = NDArray[np.complex128]
 
 class DipError(ValueError):
-    """Base of every error dip raises."""
+    """Base of every error dip raises (a ValueError)."""
 
 class InvalidParameterError(DipError):
-    """An argument is outside its valid range or not finite (the message names it)."""
+    """An argument is outside its valid range or not finite (the message names it, its value
+    and the valid range)."""
 
 class ShapeError(DipError):
-    """An array argument has the wrong shape (the message names it)."""
+    """An array argument has the wrong shape (the message names it, the expected and the given
+    shape)."""
 
 class MassMatrixError(DipError):
     """The mass matrix is not (safely) positive definite for these parameters."""
@@ -38,10 +43,13 @@ class RiccatiError(DipError):
     """The Riccati equation has no accurate stabilizing solution (the residual is given)."""
 
 class NotEquilibriumError(DipError):
-    """The point given to ``linearize`` is not an equilibrium."""
+    """The point given to ``linearize`` is not an equilibrium (the residual is given)."""
 
 class Model:
-    """The double-pendulum model; holds no state. Build it with one of the static methods."""
+    """The double-pendulum model; holds no state. Build it with one of the static methods.
+
+    Models are immutable values: equal when their coefficients, frictions, link lengths and
+    label (the preset or constructor they came from) are; hashable; picklable."""
 
     @staticmethod
     def paper() -> Model:
@@ -80,7 +88,8 @@ class Model:
         p1: float, p2: float, p3: float, p4: float, p5: float, b1: float = 0.0, b2: float = 0.0
     ) -> Model:
         """From the lumped coefficients of DESIGN.md (mass matrix [[p1, p3 c], [p3 c, p2]])."""
-    def with_friction(self, b1: float, b2: float) -> Model: ...
+    def with_friction(self, b1: float, b2: float) -> Model:
+        """A copy with other joint frictions ``b1``, ``b2`` (N m s/rad)."""
     def with_motors(self, motors: Motor | tuple[Motor, Motor]) -> Model:
         """The links with the motors' reflected rotor inertia ``J n^2`` and friction ``B n^2``
         folded in (on the joint rates): the model to design a controller on for a motor loop."""
@@ -91,7 +100,8 @@ class Model:
     def friction(self) -> F64:
         """``[b1, b2]``."""
     @property
-    def lengths(self) -> tuple[float, float] | None: ...
+    def lengths(self) -> tuple[float, float] | None:
+        """``(l1, l2)``, m, or None for a model from coefficients."""
     def accel(self, x: ArrayLike, u: ArrayLike | None = None, input: Input = "generalized") -> F64:
         """Angular accelerations ``[a1'', a2'']``, shape (2,)."""
     def deriv(self, x: ArrayLike, u: ArrayLike | None = None, input: Input = "generalized") -> F64:
@@ -100,13 +110,16 @@ class Model:
         """The input that produces accelerations ``acc`` at state ``x``."""
     def gravity_input(self, x: ArrayLike, input: Input = "generalized") -> F64:
         """The input that holds the pendulum at rest at the angles of ``x``."""
-    def mass_matrix(self, x: ArrayLike) -> F64: ...
+    def mass_matrix(self, x: ArrayLike) -> F64:
+        """The mass matrix at the angles of ``x``, shape (2, 2)."""
     def energy(self, x: ArrayLike) -> float:
         """Kinetic + potential energy, J; potential zero with the centres of mass at pivot height."""
-    def kinetic_energy(self, x: ArrayLike) -> float: ...
+    def kinetic_energy(self, x: ArrayLike) -> float:
+        """Kinetic energy of the links, J."""
     def friction_power(self, x: ArrayLike) -> float:
         """Power joint friction removes from the links, W (>= 0)."""
-    def potential_energy(self, x: ArrayLike) -> float: ...
+    def potential_energy(self, x: ArrayLike) -> float:
+        """Potential energy, J; zero with the centres of mass at pivot height."""
     def jacobians(
         self, x: ArrayLike, u: ArrayLike | None = None, input: Input = "generalized"
     ) -> tuple[F64, F64]:
@@ -121,37 +134,55 @@ class Model:
         gravity-holding input). Outputs ``y = [a1, a2]``. Raises NotEquilibriumError."""
 
 class LinearModel:
-    """``x' = A x + B u``, ``y = C x + D u`` (C defaults to I, D to 0)."""
+    """``x' = A x + B u``, ``y = C x + D u`` (C defaults to I, D to 0).
+
+    Immutable values: equal when the matrices, the equilibrium and the input kind are;
+    hashable; picklable."""
 
     def __init__(
         self, A: ArrayLike, B: ArrayLike, C: ArrayLike | None = None, D: ArrayLike | None = None
     ) -> None: ...
     @property
-    def A(self) -> F64: ...
+    def A(self) -> F64:
+        """The state matrix, shape (n, n)."""
     @property
-    def B(self) -> F64: ...
+    def B(self) -> F64:
+        """The input matrix, shape (n, m)."""
     @property
-    def C(self) -> F64: ...
+    def C(self) -> F64:
+        """The output matrix, shape (p, n)."""
     @property
-    def D(self) -> F64: ...
+    def D(self) -> F64:
+        """The feedthrough matrix, shape (p, m)."""
     @property
-    def x_eq(self) -> F64 | None: ...
+    def x_eq(self) -> F64 | None:
+        """The equilibrium state this model was linearized at (None if built from matrices)."""
     @property
-    def u_eq(self) -> F64 | None: ...
+    def u_eq(self) -> F64 | None:
+        """The equilibrium input (None if built from matrices)."""
     @property
-    def input(self) -> Input | None: ...
+    def input(self) -> Input | None:
+        """Which input convention B refers to ("generalized" or "joint"), None if built from
+        matrices."""
     @property
-    def nstates(self) -> int: ...
+    def nstates(self) -> int:
+        """n, the number of states."""
     @property
-    def ninputs(self) -> int: ...
+    def ninputs(self) -> int:
+        """m, the number of inputs."""
     @property
-    def noutputs(self) -> int: ...
+    def noutputs(self) -> int:
+        """p, the number of outputs."""
     def poles(self) -> C128:
         """Eigenvalues of A, sorted by real part then imaginary part."""
-    def ctrb(self) -> F64: ...
-    def ctrb_rank(self) -> int: ...
-    def obsv(self) -> F64: ...
-    def obsv_rank(self) -> int: ...
+    def ctrb(self) -> F64:
+        """The controllability matrix ``[B, A B, ..., A^(n-1) B]``, shape (n, n m)."""
+    def ctrb_rank(self) -> int:
+        """The numerical rank of ``ctrb()`` (n: controllable)."""
+    def obsv(self) -> F64:
+        """The observability matrix ``[C; C A; ...; C A^(n-1)]``, shape (n p, n)."""
+    def obsv_rank(self) -> int:
+        """The numerical rank of ``obsv()`` (n: observable)."""
     def tf(self) -> tuple[F64, F64]:
         """``(num (noutputs, ninputs, n+1), den (n+1,))``, highest power first, over the
         characteristic polynomial of A."""
@@ -162,7 +193,11 @@ class Motor:
     """A DC motor with gearbox and supply limit, one per joint (motor 2 between the links).
 
     ``L di/dt = V - R i - kb n w``, ``|V| <= v_max``; joint torque ``n km i`` minus the
-    reflected rotor inertia and friction ``J n^2 w'``, ``B n^2 w`` (``w``: the joint's rate)."""
+    reflected rotor inertia and friction ``J n^2 w'``, ``B n^2 w`` (``w``: the joint's rate).
+    ``L, R, km, n, v_max > 0`` and ``kb, J, B >= 0``, finite.
+
+    Immutable values: equal when all eight numbers are; hashable; picklable;
+    ``eval(repr(motor)) == motor``."""
 
     def __init__(
         self,
@@ -187,29 +222,40 @@ class Motor:
         *, L: float, km: float, kb: float, den: ArrayLike, n: float = 1.0, v_max: float = 6.0
     ) -> Motor:
         """The motor whose free-shaft speed/voltage transfer function has denominator ``den``."""
-    def with_gear(self, n: float) -> Motor: ...
-    def with_supply(self, v_max: float) -> Motor: ...
+    def with_gear(self, n: float) -> Motor:
+        """A copy with gear ratio ``n`` (motor turns per joint turn)."""
+    def with_supply(self, v_max: float) -> Motor:
+        """A copy with supply limit ``v_max``, V."""
     @property
-    def L(self) -> float: ...
+    def L(self) -> float:
+        """Armature inductance, H."""
     @property
-    def R(self) -> float: ...
+    def R(self) -> float:
+        """Armature resistance, Ohm."""
     @property
-    def km(self) -> float: ...
+    def km(self) -> float:
+        """Torque constant, N m/A."""
     @property
-    def kb(self) -> float: ...
+    def kb(self) -> float:
+        """Back-EMF constant, V s/rad."""
     @property
-    def J(self) -> float: ...
+    def J(self) -> float:
+        """Rotor inertia, kg m^2."""
     @property
-    def B(self) -> float: ...
+    def B(self) -> float:
+        """Rotor viscous friction, N m s/rad."""
     @property
-    def n(self) -> float: ...
+    def n(self) -> float:
+        """Gear ratio (motor turns per joint turn)."""
     @property
-    def v_max(self) -> float: ...
+    def v_max(self) -> float:
+        """Supply limit, V: the voltage saturates at +-v_max."""
     def speed_tf(self) -> tuple[list[float], list[float]]:
         """``km / (J L s^2 + (J R + B L) s + (B R + km kb))`` as ``(num, den)``."""
     def stall_torque(self) -> float:
         """``n km v_max / R``: the joint torque at rest with the full supply, N m."""
-    def electrical_time_constant(self) -> float: ...
+    def electrical_time_constant(self) -> float:
+        """``L / R``, s."""
     def step_response(
         self, voltage: float, t_end: float, dt: float, locked: bool = False
     ) -> tuple[F64, F64, F64]:
@@ -222,7 +268,11 @@ class Pid:
     """A sampled PID on one joint angle: derivative on the measurement through the filter
     ``kd s / (tf s + 1)``, back-calculation anti-windup (tracking time ``tt``, default
     ``sqrt(Ti Td)``; a ``tt`` below the controller period acts as the period, which bleeds
-    the excess in one sample), output limit ``out_max``."""
+    the excess in one sample), output limit ``out_max``. ``anti_windup=False`` turns the
+    anti-windup off (then ``tt`` must be None).
+
+    Immutable values: equal when the gains, limit and tracking time are; hashable;
+    picklable; ``eval(repr(pid)) == pid`` (with ``inf`` defined)."""
 
     def __init__(
         self,
@@ -235,38 +285,57 @@ class Pid:
         tt: float | None = None,
     ) -> None: ...
     @property
-    def kp(self) -> float: ...
+    def kp(self) -> float:
+        """Proportional gain."""
     @property
-    def ki(self) -> float: ...
+    def ki(self) -> float:
+        """Integral gain."""
     @property
-    def kd(self) -> float: ...
+    def kd(self) -> float:
+        """Derivative gain."""
     @property
-    def tf(self) -> float: ...
+    def tf(self) -> float:
+        """Derivative filter time constant, s (0: unfiltered)."""
     @property
-    def out_max(self) -> float: ...
+    def out_max(self) -> float:
+        """Output limit: ``|u| <= out_max`` (inf: none)."""
     @property
-    def tt(self) -> float | None: ...
+    def tt(self) -> float | None:
+        """Anti-windup tracking time constant, s (None: anti-windup off)."""
     def frequency_response(self, w: float) -> complex:
-        """``C(j w)``."""
+        """``C(j w)`` of ``kp + ki/s + kd s/(tf s + 1)``, as a complex number."""
 
 class Trajectory:
-    """A logged run; time along axis 0."""
+    """A logged run of ``simulate``; time along axis 0.
+
+    Equal when every field is (arrays element by element, NaN equal to NaN); picklable;
+    not hashable (its arrays can be changed in place)."""
 
     t: F64
+    """Sample times, s, shape (n,)."""
     x: F64
+    """States, shape (n, 4)."""
     u: F64
+    """Applied inputs, shape (n, 2), in the convention given by ``input``."""
     status: Status
+    """"completed", "non_finite", "angle_limit" or "interrupted"."""
     message: str
+    """A sentence on how the run ended."""
     steps: int
+    """Plant steps taken."""
     t_final: float
+    """Time at which the run ended, s."""
     x_final: F64
+    """State at which the run ended (the last finite one), shape (4,)."""
     input: Input
+    """"generalized" or "joint"."""
     torque: F64
-    """Physical joint torques [t1, t2] acting on the links (with motors: ``n km i``)."""
+    """Physical joint torques [t1, t2] acting on the links, shape (n, 2); with motors
+    ``n km i``."""
     current: F64 | None
-    """Armature currents, A (None without motors)."""
+    """Armature currents, A, shape (n, 2); None without motors."""
     voltage: F64 | None
-    """Armature voltages, V (None without motors)."""
+    """Armature voltages, V, shape (n, 2); None without motors."""
     def __len__(self) -> int: ...
 
 def lqr(A: ArrayLike, B: ArrayLike, Q: ArrayLike, R: ArrayLike) -> tuple[F64, F64, C128]:
@@ -297,15 +366,50 @@ def simulate(
 ) -> Trajectory:
     """Nonlinear closed loop: RK4 at ``dt``, ``u = u_ref - K (x - x_ref)`` sampled every
     ``control_dt`` and held, saturated at ``u_max``; stops on a non-finite state or
-    ``|a_i| > angle_limit``. ``log_every`` (default 1) logs every that many plant steps.
-    ``pid`` adds a PID per joint on the angle error ``x_ref - a``. With ``motors`` the plant
-    has the armature currents as states, the controller's torque becomes a voltage through
-    the motors' static inverse model, saturated at ``v_max``; a ``dt`` above the largest
-    stable RK4 step of the plant is refused.
-    Releases the GIL; Ctrl-C raises KeyboardInterrupt."""
+    ``|a_i| > angle_limit``. Releases the GIL; Ctrl-C raises KeyboardInterrupt.
 
-def joint_to_generalized(u: ArrayLike) -> F64: ...
-def generalized_to_joint(m: ArrayLike) -> F64: ...
+    Parameters
+    ----------
+    model : Model
+        The plant (the links; with ``motors``, the motors are added as states).
+    x0 : (4,)
+        Initial state ``[a1, a1', a2, a2']``.
+    t_end, dt : float
+        Run length (a multiple of ``dt``) and RK4 step, s. With ``motors`` a ``dt`` above
+        the largest stable RK4 step of the plant is refused (the error names the limit).
+    K : (2, 4), optional
+        State-feedback gain (none: open loop, ``u = u_ref``).
+    control_dt : float, optional
+        Controller period, a multiple of ``dt`` (default ``dt``).
+    u_max : float or (2,), optional
+        Input limit per channel (none by default).
+    angle_limit : float, optional
+        Stop when ``|a1|`` or ``|a2|`` exceeds it, rad.
+    x_ref, u_ref : (4,), (2,), optional
+        Set point and feed-forward input (default zero, and the input holding ``x_ref``).
+    log_every : int, optional
+        Log every that many plant steps (default 1).
+    input : "generalized" or "joint"
+        The convention of ``u``, ``K``, ``u_ref`` and ``u_max``.
+    pid : Pid or (Pid, Pid), optional
+        A PID per joint on the angle error ``x_ref - a``, added to the state feedback.
+    motors : Motor or (Motor, Motor), optional
+        The armature currents become states; the controller's torque becomes a voltage
+        through the motors' static inverse model, saturated at ``v_max``.
+    i0 : (2,), optional
+        Initial armature currents, A (only with ``motors``; default zero).
+
+    Returns
+    -------
+    Trajectory
+        The logged run; ``status`` and ``message`` say how it ended."""
+
+def joint_to_generalized(u: ArrayLike) -> F64:
+    """Generalized torques ``[M1, M2] = [t1 - t2, t2]`` from joint torques ``u = [t1, t2]``."""
+
+def generalized_to_joint(m: ArrayLike) -> F64:
+    """Joint torques ``[t1, t2] = [M1 + M2, M2]`` from generalized torques ``m = [M1, M2]``."""
+
 def torque_budget(
     model: Model, motors: Motor | tuple[Motor, Motor], a1: float, a2: float
 ) -> tuple[F64, F64]:
@@ -382,9 +486,9 @@ def batch_spec(**kwargs: object) -> dict[str, object]:
     checked: the arguments of ``dip.simulate_batch`` without its sweep controls (``model``,
     ``x0``, ``t_end``, ``dt``, ``K``, ``control_dt``, ``u_max``, ``angle_limit``, ``x_ref``,
     ``u_ref``, ``log_every``, ``input``, ``pid``, ``motors``, ``i0``, ``q``, ``r``, ``m1``,
-    ``m2``, ``l1``, ``l2``, ``gear``, ``v_max``, ``settle_tol``, ``simd``), plus ``shape`` (the broadcast
-    batch shape), ``runs``, ``n_steps`` and ``samples`` (the most a run logs). Batch shapes
-    that do not broadcast raise ShapeError naming both arguments."""
+    ``m2``, ``l1``, ``l2``, ``gear``, ``v_max``, ``settle_tol``, ``simd``), plus ``shape``
+    (the broadcast batch shape), ``runs``, ``n_steps`` and ``samples`` (the most a run
+    logs). Batch shapes that do not broadcast raise ShapeError naming both arguments."""
 
 def simd_isa() -> str:
     """The widest vector instruction set of this CPU, which ``simulate_batch(simd="auto")``

@@ -8,7 +8,14 @@ use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use std::hash::{Hash, Hasher};
 
-/// A DC motor with gearbox and supply limit.
+/// A DC motor with gearbox and supply limit, one per joint (motor 2 between the links).
+///
+/// ``L di/dt = V - R i - kb n w``, ``|V| <= v_max``; joint torque ``n km i`` minus the
+/// reflected rotor inertia and friction ``J n^2 w'``, ``B n^2 w`` (``w``: the joint's rate).
+/// ``L, R, km, n, v_max > 0`` and ``kb, J, B >= 0``, finite.
+///
+/// Immutable values: equal when all eight numbers are; hashable; picklable;
+/// ``eval(repr(motor)) == motor``.
 #[pyclass(name = "Motor", module = "dip", frozen, eq, hash, skip_from_py_object)]
 #[derive(Clone, PartialEq)]
 pub struct PyMotor {
@@ -40,7 +47,7 @@ impl PyMotor {
         })
     }
 
-    /// The paper's motor (values solved from its printed transfer function), n = 1, 6 V.
+    /// The paper's motor: J, R, B solved from its printed transfer function, n = 1, 6 V.
     #[staticmethod]
     fn paper() -> Self {
         PyMotor {
@@ -48,7 +55,7 @@ impl PyMotor {
         }
     }
 
-    /// A maxon RE 25 with a GP 32 A 86:1 planetary gearhead on 6 V: holds the uniform-rod arm.
+    /// maxon RE 25 (118743) with GP 32 A 86:1 gearhead on 6 V: holds the uniform-rod arm.
     #[staticmethod]
     fn maxon_re25_gp32a() -> Self {
         PyMotor {
@@ -56,8 +63,7 @@ impl PyMotor {
         }
     }
 
-    /// The motor whose free-shaft speed/voltage transfer function has denominator `den`
-    /// (highest power first), given `L`, `km`, `kb`.
+    /// The motor whose free-shaft speed/voltage transfer function has denominator ``den``.
     #[staticmethod]
     #[pyo3(signature = (*, L, km, kb, den, n=1.0, v_max=6.0))]
     #[allow(non_snake_case)]
@@ -75,76 +81,84 @@ impl PyMotor {
         })
     }
 
+    /// A copy with gear ratio ``n`` (motor turns per joint turn).
     fn with_gear(&self, n: f64) -> PyResult<Self> {
         Ok(PyMotor {
             inner: self.inner.with_gear(n).py()?,
         })
     }
 
+    /// A copy with supply limit ``v_max``, V.
     fn with_supply(&self, v_max: f64) -> PyResult<Self> {
         Ok(PyMotor {
             inner: self.inner.with_supply(v_max).py()?,
         })
     }
 
+    /// Armature inductance, H.
     #[getter(L)]
     fn l(&self) -> f64 {
         self.inner.l
     }
+    /// Armature resistance, Ohm.
     #[getter(R)]
     fn r(&self) -> f64 {
         self.inner.r
     }
+    /// Torque constant, N m/A.
     #[getter]
     fn km(&self) -> f64 {
         self.inner.km
     }
+    /// Back-EMF constant, V s/rad.
     #[getter]
     fn kb(&self) -> f64 {
         self.inner.kb
     }
+    /// Rotor inertia, kg m^2.
     #[getter(J)]
     fn j(&self) -> f64 {
         self.inner.j
     }
+    /// Rotor viscous friction, N m s/rad.
     #[getter(B)]
     fn b(&self) -> f64 {
         self.inner.b
     }
+    /// Gear ratio (motor turns per joint turn).
     #[getter]
     fn n(&self) -> f64 {
         self.inner.n
     }
+    /// Supply limit, V: the voltage saturates at +-v_max.
     #[getter]
     fn v_max(&self) -> f64 {
         self.inner.v_max
     }
 
-    /// `(num, den)` of the free-shaft speed/voltage transfer function, highest power first.
+    /// ``km / (J L s^2 + (J R + B L) s + (B R + km kb))`` as ``(num, den)``.
     fn speed_tf(&self) -> (Vec<f64>, Vec<f64>) {
         let (num, den) = self.inner.speed_tf();
         (num.to_vec(), den.to_vec())
     }
 
-    /// Joint torque at stall with the full supply, `n km v_max / R`, N m.
+    /// ``n km v_max / R``: the joint torque at rest with the full supply, N m.
     fn stall_torque(&self) -> f64 {
         self.inner.stall_torque()
     }
 
-    /// `L / R`, s.
+    /// ``L / R``, s.
     fn electrical_time_constant(&self) -> f64 {
         self.inner.electrical_time_constant()
     }
 
-    /// `(voltage, delivered_torque)` of the static inverse model for a wanted joint torque at
-    /// joint rate `w`, voltage limited to the supply.
+    /// ``(V, delivered torque)`` of the static inverse model, V limited to the supply.
     fn voltage_for(&self, torque: f64, w: f64) -> (f64, f64) {
         self.inner.voltage_for(torque, w)
     }
 
-    /// `(t, current, speed)` of the motor alone (no gearbox load) from rest under a constant
-    /// `voltage` (limited to the supply), RK4 at `dt`; `locked=True` holds the rotor still.
-    /// Speed is the rotor's, rad/s.
+    /// ``(t, current, rotor speed)`` of the motor alone from rest under a constant voltage
+    /// (limited to the supply); ``locked=True`` holds the rotor still.
     #[pyo3(signature = (voltage, t_end, dt, locked=false))]
     fn step_response<'py>(
         &self,
@@ -191,7 +205,14 @@ impl PyMotor {
     }
 }
 
-/// One sampled PID loop on a joint angle.
+/// A sampled PID on one joint angle: derivative on the measurement through the filter
+/// ``kd s / (tf s + 1)``, back-calculation anti-windup (tracking time ``tt``, default
+/// ``sqrt(Ti Td)``; a ``tt`` below the controller period acts as the period, which bleeds
+/// the excess in one sample), output limit ``out_max``. ``anti_windup=False`` turns the
+/// anti-windup off (then ``tt`` must be None).
+///
+/// Immutable values: equal when the gains, limit and tracking time are; hashable;
+/// picklable; ``eval(repr(pid)) == pid`` (with ``inf`` defined).
 #[pyclass(name = "Pid", module = "dip", frozen, eq, hash, skip_from_py_object)]
 #[derive(Clone, PartialEq)]
 pub struct PyPid {
@@ -213,7 +234,11 @@ type PidArgs = (f64, f64, f64, f64, f64, bool, Option<f64>);
 #[pymethods]
 impl PyPid {
     #[new]
-    #[pyo3(signature = (kp, ki=0.0, kd=0.0, tf=0.0, out_max=f64::INFINITY, anti_windup=true, tt=None))]
+    // 1e999 is how a signature spells inf: inspect parses it as a float literal.
+    #[pyo3(
+        signature = (kp, ki=0.0, kd=0.0, tf=0.0, out_max=f64::INFINITY, anti_windup=true, tt=None),
+        text_signature = "(kp, ki=0.0, kd=0.0, tf=0.0, out_max=1e999, anti_windup=True, tt=None)"
+    )]
     fn new(
         kp: f64,
         ki: f64,
@@ -229,22 +254,27 @@ impl PyPid {
         Ok(PyPid { inner: pid })
     }
 
+    /// Proportional gain.
     #[getter]
     fn kp(&self) -> f64 {
         self.inner.kp
     }
+    /// Integral gain.
     #[getter]
     fn ki(&self) -> f64 {
         self.inner.ki
     }
+    /// Derivative gain.
     #[getter]
     fn kd(&self) -> f64 {
         self.inner.kd
     }
+    /// Derivative filter time constant, s (0: unfiltered).
     #[getter]
     fn tf(&self) -> f64 {
         self.inner.tf
     }
+    /// Output limit: ``|u| <= out_max`` (inf: none).
     #[getter]
     fn out_max(&self) -> f64 {
         self.inner.out_max
@@ -255,7 +285,7 @@ impl PyPid {
         self.inner.tt
     }
 
-    /// `C(jw)` of `kp + ki/s + kd s/(tf s + 1)`, as a complex number.
+    /// ``C(j w)`` of ``kp + ki/s + kd s/(tf s + 1)``, as a complex number.
     fn frequency_response(&self, w: f64) -> num_complex_py::Complex {
         let (re, im) = self.inner.frequency_response(w);
         num_complex_py::Complex { re, im }

@@ -21,37 +21,43 @@ create_exception!(
     dip,
     InvalidParameterError,
     DipError,
-    "An argument is outside its valid range or not finite."
+    concat!(
+        "An argument is outside its valid range or not finite (the message names it, its value\n",
+        "and the valid range)."
+    )
 );
 create_exception!(
     dip,
     ShapeError,
     DipError,
-    "An array argument has the wrong shape."
+    concat!(
+        "An array argument has the wrong shape (the message names it, the expected and the given\n",
+        "shape)."
+    )
 );
 create_exception!(
     dip,
     MassMatrixError,
     DipError,
-    "The mass matrix is not (safely) positive definite."
+    "The mass matrix is not (safely) positive definite for these parameters."
 );
 create_exception!(
     dip,
     NotStabilizableError,
     DipError,
-    "(A, B) has an unstable mode that B cannot reach."
+    "``(A, B)`` has an unstable mode that ``B`` cannot reach."
 );
 create_exception!(
     dip,
     RiccatiError,
     DipError,
-    "The Riccati equation has no accurate stabilizing solution."
+    "The Riccati equation has no accurate stabilizing solution (the residual is given)."
 );
 create_exception!(
     dip,
     NotEquilibriumError,
     DipError,
-    "The linearization point is not an equilibrium."
+    "The point given to ``linearize`` is not an equilibrium (the residual is given)."
 );
 
 pub(crate) fn to_py_err(e: Error) -> PyErr {

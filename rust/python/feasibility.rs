@@ -7,8 +7,8 @@ use crate::feasibility::{self, HoldTest};
 use crate::model::State;
 use pyo3::prelude::*;
 
-/// `(needed, available)`: the joint torques `|t1|, |t2|` that hold the links at rest at
-/// `(a1, a2)`, and the motors' stall torques `n km v_max / R`, N m.
+/// ``(needed, available)``: joint torques ``|t1|, |t2|`` holding the links at rest at
+/// ``(a1, a2)``, and the stall torques ``n km v_max / R``, N m.
 #[pyfunction]
 fn torque_budget<'py>(
     py: Python<'py>,
@@ -49,9 +49,10 @@ fn hold_test(
     })
 }
 
-/// Whether an LQR loop through two copies of `motor` at gear ratio `n` holds the arm:
-/// `(held, x_final, status)`. The LQR (weights `q` on the state, `r` on the joint torques)
-/// is designed on the links with the motors folded in.
+/// Whether an LQR loop (designed on the links with the motors folded in, weights ``q``,
+/// ``r``; default diag(1, 0, 1, 0) and I) through two copies of ``motor`` at gear ratio ``n``
+/// brings the arm from ``x0`` (default a1 = 0.1) to ``|x| < settle_tol``:
+/// ``(held, x_final, status)``.
 #[pyfunction]
 #[pyo3(signature = (model, motor, n, x0=None, t_end=10.0, dt=1e-5, control_dt=1e-3, q=None, r=None,
                     settle_tol=1e-3, angle_limit=1.5))]
@@ -78,8 +79,8 @@ fn holds<'py>(
     Ok((held, vec_to_py(py, x.as_slice()), status.name()))
 }
 
-/// The smallest gear ratio in `[n_lo, n_hi]` (both joints) with which `motor` holds the arm
-/// (see `holds`), to a relative `tol`; None if none in the range does.
+/// The smallest gear ratio in ``[n_lo, n_hi]`` with which ``holds`` is true, to a relative
+/// ``tol`` (a geometric scan, then bisection); None if none holds.
 #[pyfunction]
 #[pyo3(signature = (model, motor, n_lo=1.0, n_hi=1000.0, tol=0.01, x0=None, t_end=10.0, dt=1e-5,
                     control_dt=1e-3, q=None, r=None, settle_tol=1e-3, angle_limit=1.5))]

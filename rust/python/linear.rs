@@ -11,7 +11,10 @@ use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
 use std::hash::{Hash, Hasher};
 
-/// A linear state-space model.
+/// ``x' = A x + B u``, ``y = C x + D u`` (C defaults to I, D to 0).
+///
+/// Immutable values: equal when the matrices, the equilibrium and the input kind are;
+/// hashable; picklable.
 #[pyclass(name = "LinearModel", module = "dip", frozen, eq, hash)]
 #[derive(PartialEq)]
 pub struct PyLinear {
@@ -96,18 +99,22 @@ impl PyLinear {
         })
     }
 
+    /// The state matrix, shape (n, n).
     #[getter(A)]
     fn a<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         mat_to_py(py, &self.inner.a)
     }
+    /// The input matrix, shape (n, m).
     #[getter(B)]
     fn b<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         mat_to_py(py, &self.inner.b)
     }
+    /// The output matrix, shape (p, n).
     #[getter(C)]
     fn c<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         mat_to_py(py, &self.inner.c)
     }
+    /// The feedthrough matrix, shape (p, m).
     #[getter(D)]
     fn d<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         mat_to_py(py, &self.inner.d)
@@ -122,42 +129,51 @@ impl PyLinear {
     fn u_eq<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
         self.u_eq.as_deref().map(|v| vec_to_py(py, v))
     }
-    /// Which input convention B refers to ("generalized" or "joint"), None if built from matrices.
+    /// Which input convention B refers to ("generalized" or "joint"), None if built from
+    /// matrices.
     #[getter]
     fn input(&self) -> Option<&'static str> {
         self.input
     }
+    /// n, the number of states.
     #[getter]
     fn nstates(&self) -> usize {
         self.inner.dims().0
     }
+    /// m, the number of inputs.
     #[getter]
     fn ninputs(&self) -> usize {
         self.inner.dims().1
     }
+    /// p, the number of outputs.
     #[getter]
     fn noutputs(&self) -> usize {
         self.inner.dims().2
     }
 
+    /// Eigenvalues of A, sorted by real part then imaginary part.
     fn poles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<numpy::Complex64>>> {
         Ok(complex_to_py(py, &self.inner.poles().py()?))
     }
+    /// The controllability matrix ``[B, A B, ..., A^(n-1) B]``, shape (n, n m).
     fn ctrb<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         mat_to_py(py, &self.inner.ctrb())
     }
+    /// The numerical rank of ``ctrb()`` (n: controllable).
     fn ctrb_rank(&self) -> usize {
         self.inner.ctrb_rank()
     }
+    /// The observability matrix ``[C; C A; ...; C A^(n-1)]``, shape (n p, n).
     fn obsv<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         mat_to_py(py, &self.inner.obsv())
     }
+    /// The numerical rank of ``obsv()`` (n: observable).
     fn obsv_rank(&self) -> usize {
         self.inner.obsv_rank()
     }
 
-    /// `(num, den)`: `num` of shape `(noutputs, ninputs, n + 1)`, `den` of shape `(n + 1,)`,
-    /// highest power first.
+    /// ``(num (noutputs, ninputs, n+1), den (n+1,))``, highest power first, over the
+    /// characteristic polynomial of A.
     fn tf<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyArray3<f64>>, F64Array1<'py>)> {
         let tf = self.inner.tf();
         let (n, m, p) = self.inner.dims();
@@ -166,7 +182,7 @@ impl PyLinear {
         Ok((num, vec_to_py(py, &tf.den)))
     }
 
-    /// The closed loop under `u = r - K x`: `(A - B K, B, C - D K, D)`.
+    /// ``(A - B K, B, C - D K, D)``: the loop ``u = r - K x`` with new input r.
     #[allow(non_snake_case)]
     fn closed_loop(&self, K: &Bound<'_, PyAny>) -> PyResult<PyLinear> {
         let (n, m, _) = self.inner.dims();
@@ -262,7 +278,7 @@ pub(crate) fn lqr_to_py<'py>(py: Python<'py>, sol: &lqr::Lqr) -> PyResult<LqrRes
     ))
 }
 
-/// Continuous-time LQR: `(K, S, E)` as python-control's `lqr`.
+/// Continuous LQR ``(K, S, E)`` as python-control's ``lqr``: ``u = -K x``.
 #[pyfunction(name = "lqr")]
 #[allow(non_snake_case)]
 pub(crate) fn py_lqr<'py>(
@@ -276,7 +292,7 @@ pub(crate) fn py_lqr<'py>(
     lqr_to_py(py, &lqr::lqr(&a, &b, &q, &r).py()?)
 }
 
-/// Discrete-time LQR: `(K, S, E)` as python-control's `dlqr`.
+/// Discrete LQR ``(K, S, E)`` as python-control's ``dlqr``.
 #[pyfunction(name = "dlqr")]
 #[allow(non_snake_case)]
 pub(crate) fn py_dlqr<'py>(
@@ -290,7 +306,7 @@ pub(crate) fn py_dlqr<'py>(
     lqr_to_py(py, &lqr::dlqr(&a, &b, &q, &r).py()?)
 }
 
-/// Zero-order-hold discretization: `(Ad, Bd)`.
+/// Zero-order-hold discretization ``(Ad, Bd)``.
 #[pyfunction(name = "c2d")]
 #[allow(non_snake_case)]
 pub(crate) fn py_c2d<'py>(

@@ -39,10 +39,10 @@ impl PyModel {
     }
 }
 
-/// The pendulum model (see `dip.Model` in the stubs for the full documentation).
+/// The double-pendulum model; holds no state. Build it with one of the static methods.
 ///
-/// Equal models have the same coefficients, frictions, link lengths and label (the preset
-/// or constructor they came from); models are immutable and hashable.
+/// Models are immutable values: equal when their coefficients, frictions, link lengths and
+/// label (the preset or constructor they came from) are; hashable; picklable.
 #[pyclass(name = "Model", module = "dip", frozen, eq, hash, skip_from_py_object)]
 #[derive(Clone, PartialEq)]
 pub struct PyModel {
@@ -71,7 +71,7 @@ fn non_default(args: &[(&str, f64, f64)]) -> String {
 
 #[pymethods]
 impl PyModel {
-    /// The paper's preset: reproduces its printed A, B, poles and K.
+    /// The paper's preset (m = 0.5 kg, l = 1 m): reproduces its printed A, B, poles and K.
     #[staticmethod]
     fn paper() -> Self {
         PyModel {
@@ -80,7 +80,7 @@ impl PyModel {
         }
     }
 
-    /// Two uniform rods, physically derived.
+    /// Two uniform rods (c = l/2, I = m l^2/12), physically derived: the default model.
     #[staticmethod]
     #[pyo3(signature = (m1=0.5, m2=0.5, l1=1.0, l2=1.0, g=9.81, b1=0.0, b2=0.0))]
     fn uniform_rods(
@@ -102,7 +102,9 @@ impl PyModel {
         })
     }
 
-    /// Two rigid links from their physical parameters.
+    /// Two rigid links: mass (kg), length (m), centre of mass from the proximal joint (m),
+    /// inertia about the centre of mass (kg m^2), gravity (m/s^2), joint viscous friction
+    /// (N m s/rad; b2 acts on the relative rate a2' - a1').
     #[staticmethod]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     #[pyo3(signature = (*, m1, l1, c1, I1, m2, l2, c2, I2, g=9.81, b1=0.0, b2=0.0))]
@@ -138,7 +140,7 @@ impl PyModel {
         })
     }
 
-    /// A model from the lumped coefficients p1..p5 and joint frictions.
+    /// From the lumped coefficients of DESIGN.md (mass matrix [[p1, p3 c], [p3 c, p2]]).
     #[staticmethod]
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (p1, p2, p3, p4, p5, b1=0.0, b2=0.0))]
@@ -157,8 +159,8 @@ impl PyModel {
         })
     }
 
-    /// The links with two motors' reflected rotor inertia (`J n^2`) and friction (`B n^2`)
-    /// folded in: the mechanical model to design a controller on when motors drive it.
+    /// The links with the motors' reflected rotor inertia ``J n^2`` and friction ``B n^2``
+    /// folded in (on the joint rates): the model to design a controller on for a motor loop.
     fn with_motors(&self, motors: &Bound<'_, PyAny>) -> PyResult<Self> {
         let motors = super::actuators::motor_pair(motors)?;
         Ok(PyModel {
@@ -167,7 +169,7 @@ impl PyModel {
         })
     }
 
-    /// A copy with other joint frictions.
+    /// A copy with other joint frictions ``b1``, ``b2`` (N m s/rad).
     fn with_friction(&self, b1: f64, b2: f64) -> PyResult<Self> {
         Ok(PyModel {
             inner: self.inner.with_friction(b1, b2).py()?,
@@ -175,24 +177,25 @@ impl PyModel {
         })
     }
 
-    /// `[p1, p2, p3, p4, p5]`.
+    /// ``[p1, p2, p3, p4, p5]``.
     #[getter]
     fn coefficients<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vec_to_py(py, &self.inner.coefficients())
     }
 
-    /// `[b1, b2]`.
+    /// ``[b1, b2]``.
     #[getter]
     fn friction<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         vec_to_py(py, &self.inner.friction())
     }
 
-    /// `(l1, l2)` or None.
+    /// ``(l1, l2)``, m, or None for a model from coefficients.
     #[getter]
     fn lengths(&self) -> Option<(f64, f64)> {
         self.inner.lengths()
     }
 
+    /// Angular accelerations ``[a1'', a2'']``, shape (2,).
     #[pyo3(signature = (x, u=None, input="generalized"))]
     fn accel<'py>(
         &self,
@@ -206,6 +209,7 @@ impl PyModel {
         Ok(vec_to_py(py, a.as_slice()))
     }
 
+    /// State derivative ``x'``, shape (4,).
     #[pyo3(signature = (x, u=None, input="generalized"))]
     fn deriv<'py>(
         &self,
@@ -219,6 +223,7 @@ impl PyModel {
         Ok(vec_to_py(py, &[x[1], a[0], x[3], a[1]]))
     }
 
+    /// The input that produces accelerations ``acc`` at state ``x``.
     #[pyo3(signature = (x, acc, input="generalized"))]
     fn inverse_dynamics<'py>(
         &self,
@@ -234,6 +239,7 @@ impl PyModel {
         Ok(vec_to_py(py, u.as_slice()))
     }
 
+    /// The input that holds the pendulum at rest at the angles of ``x``.
     #[pyo3(signature = (x, input="generalized"))]
     fn gravity_input<'py>(
         &self,
@@ -249,6 +255,7 @@ impl PyModel {
         ))
     }
 
+    /// The mass matrix at the angles of ``x``, shape (2, 2).
     fn mass_matrix<'py>(
         &self,
         py: Python<'py>,
@@ -259,23 +266,27 @@ impl PyModel {
         mat_to_py(py, &DMatrix::from_iterator(2, 2, m.iter().copied()))
     }
 
+    /// Kinetic + potential energy, J; potential zero with the centres of mass at pivot height.
     fn energy(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
         self.scalar(x, RsModel::energy_checked)
     }
 
-    /// Power that joint friction removes from the links, W (>= 0).
+    /// Power joint friction removes from the links, W (>= 0).
     fn friction_power(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
         self.scalar(x, RsModel::friction_power)
     }
 
+    /// Kinetic energy of the links, J.
     fn kinetic_energy(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
         self.scalar(x, RsModel::kinetic_energy)
     }
 
+    /// Potential energy, J; zero with the centres of mass at pivot height.
     fn potential_energy(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
         self.scalar(x, RsModel::potential_energy)
     }
 
+    /// Analytic ``(df/dx (4, 4), df/du (4, 2))`` at any state and input.
     #[pyo3(signature = (x, u=None, input="generalized"))]
     fn jacobians<'py>(
         &self,
@@ -292,6 +303,8 @@ impl PyModel {
         ))
     }
 
+    /// Exact linearization at an equilibrium (upright by default; ``u_eq=None`` takes the
+    /// gravity-holding input). Outputs ``y = [a1, a2]``. Raises NotEquilibriumError.
     #[pyo3(signature = (x_eq=None, u_eq=None, input="generalized"))]
     fn linearize(
         &self,

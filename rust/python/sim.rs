@@ -12,7 +12,10 @@ use pyo3::basic::CompareOp;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-/// A logged run.
+/// A logged run of ``simulate``; time along axis 0.
+///
+/// Equal when every field is (arrays element by element, NaN equal to NaN); picklable;
+/// not hashable (its arrays can be changed in place).
 #[pyclass(name = "Trajectory", module = "dip", frozen)]
 pub struct PyTrajectory {
     /// Sample times, s, shape (n,).
@@ -21,7 +24,7 @@ pub struct PyTrajectory {
     /// States, shape (n, 4).
     #[pyo3(get)]
     x: Py<PyArray2<f64>>,
-    /// Applied inputs, shape (n, 2), in the convention given by `input`.
+    /// Applied inputs, shape (n, 2), in the convention given by ``input``.
     #[pyo3(get)]
     u: Py<PyArray2<f64>>,
     /// "completed", "non_finite", "angle_limit" or "interrupted".
@@ -42,7 +45,8 @@ pub struct PyTrajectory {
     /// "generalized" or "joint".
     #[pyo3(get)]
     input: &'static str,
-    /// Physical joint torques [t1, t2] acting on the links, shape (n, 2); with motors `n km i`.
+    /// Physical joint torques [t1, t2] acting on the links, shape (n, 2); with motors
+    /// ``n km i``.
     #[pyo3(get)]
     torque: Py<PyArray2<f64>>,
     /// Armature currents, A, shape (n, 2); None without motors.
@@ -247,6 +251,45 @@ impl PyTrajectory {
     }
 }
 
+/// Nonlinear closed loop: RK4 at ``dt``, ``u = u_ref - K (x - x_ref)`` sampled every
+/// ``control_dt`` and held, saturated at ``u_max``; stops on a non-finite state or
+/// ``|a_i| > angle_limit``. Releases the GIL; Ctrl-C raises KeyboardInterrupt.
+///
+/// Parameters
+/// ----------
+/// model : Model
+///     The plant (the links; with ``motors``, the motors are added as states).
+/// x0 : (4,)
+///     Initial state ``[a1, a1', a2, a2']``.
+/// t_end, dt : float
+///     Run length (a multiple of ``dt``) and RK4 step, s. With ``motors`` a ``dt`` above
+///     the largest stable RK4 step of the plant is refused (the error names the limit).
+/// K : (2, 4), optional
+///     State-feedback gain (none: open loop, ``u = u_ref``).
+/// control_dt : float, optional
+///     Controller period, a multiple of ``dt`` (default ``dt``).
+/// u_max : float or (2,), optional
+///     Input limit per channel (none by default).
+/// angle_limit : float, optional
+///     Stop when ``|a1|`` or ``|a2|`` exceeds it, rad.
+/// x_ref, u_ref : (4,), (2,), optional
+///     Set point and feed-forward input (default zero, and the input holding ``x_ref``).
+/// log_every : int, optional
+///     Log every that many plant steps (default 1).
+/// input : "generalized" or "joint"
+///     The convention of ``u``, ``K``, ``u_ref`` and ``u_max``.
+/// pid : Pid or (Pid, Pid), optional
+///     A PID per joint on the angle error ``x_ref - a``, added to the state feedback.
+/// motors : Motor or (Motor, Motor), optional
+///     The armature currents become states; the controller's torque becomes a voltage
+///     through the motors' static inverse model, saturated at ``v_max``.
+/// i0 : (2,), optional
+///     Initial armature currents, A (only with ``motors``; default zero).
+///
+/// Returns
+/// -------
+/// Trajectory
+///     The logged run; ``status`` and ``message`` say how it ended.
 #[pyfunction(name = "simulate")]
 #[pyo3(signature = (model, x0, t_end, dt, K=None, control_dt=None, u_max=None, angle_limit=None,
                     x_ref=None, u_ref=None, log_every=None, input="generalized", pid=None, motors=None, i0=None))]
@@ -343,7 +386,7 @@ pub(crate) fn py_simulate(
     })
 }
 
-/// Generalized torques `[M1, M2]` from physical joint torques `[t1, t2]`.
+/// Generalized torques ``[M1, M2] = [t1 - t2, t2]`` from joint torques ``u = [t1, t2]``.
 #[pyfunction]
 pub(crate) fn joint_to_generalized<'py>(
     py: Python<'py>,
@@ -353,7 +396,7 @@ pub(crate) fn joint_to_generalized<'py>(
     Ok(vec_to_py(py, InputKind::Joint.to_generalized(u).as_slice()))
 }
 
-/// Physical joint torques `[t1, t2]` from generalized torques `[M1, M2]`.
+/// Joint torques ``[t1, t2] = [M1 + M2, M2]`` from generalized torques ``m = [M1, M2]``.
 #[pyfunction]
 pub(crate) fn generalized_to_joint<'py>(
     py: Python<'py>,

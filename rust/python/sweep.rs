@@ -79,8 +79,8 @@ const DERIVED: &[&str] = &["version", "shape", "runs", "n_steps", "samples"];
 /// How often the calling thread looks for Ctrl-C while the runs go.
 const SIGNAL_POLL: Duration = Duration::from_millis(20);
 
-/// The widest vector instruction set this CPU has, which `simulate_batch(simd="auto")` uses:
-/// `"avx512"`, `"avx2"` or `"sse2"`.
+/// The widest vector instruction set of this CPU, which ``simulate_batch(simd="auto")``
+/// uses: ``"avx512"``, ``"avx2"`` or ``"sse2"``.
 #[pyfunction]
 fn simd_isa() -> &'static str {
     Isa::detect().name()
@@ -464,10 +464,13 @@ fn spec_dict<'py>(py: Python<'py>, batch: &Batch) -> PyResult<Bound<'py, PyDict>
     Ok(d)
 }
 
-/// The batch's description as a plain dict (picklable): every argument converted and checked,
-/// the batch shape its swept arguments broadcast to, the run count, the plant steps of a run
-/// and the most samples a run logs. Takes the arguments of `simulate_batch` without the
-/// sweep controls.
+/// The description of a batch as a plain, picklable dict (numpy arrays, numbers, strings),
+/// checked: the arguments of ``dip.simulate_batch`` without its sweep controls (``model``,
+/// ``x0``, ``t_end``, ``dt``, ``K``, ``control_dt``, ``u_max``, ``angle_limit``, ``x_ref``,
+/// ``u_ref``, ``log_every``, ``input``, ``pid``, ``motors``, ``i0``, ``q``, ``r``, ``m1``,
+/// ``m2``, ``l1``, ``l2``, ``gear``, ``v_max``, ``settle_tol``, ``simd``), plus ``shape``
+/// (the broadcast batch shape), ``runs``, ``n_steps`` and ``samples`` (the most a run
+/// logs). Batch shapes that do not broadcast raise ShapeError naming both arguments.
 #[pyfunction]
 #[pyo3(signature = (**kwargs))]
 fn batch_spec<'py>(
@@ -706,12 +709,13 @@ fn write_columns<'py>(
     Ok(out.clone())
 }
 
-/// Runs runs `start..stop` (flat indices, C order over the batch shape; default all) of the
-/// batch `spec` (a dict from `batch_spec`) with the GIL released, on `threads` threads
-/// (None: all cores), and returns the per-run summaries as arrays of `stop - start` rows.
-/// With `out` (a dict of such arrays, for example views into larger ones) it writes into
-/// those in place and returns `out`. Ctrl-C stops the runs still going, writes the finished
-/// ones (`done` True) and raises KeyboardInterrupt.
+/// Runs ``start..stop`` (flat, C order; default all) of ``spec`` with the GIL released on
+/// ``threads`` threads (None: all cores) and returns per-run arrays of ``stop - start`` rows:
+/// ``x_final``, ``status`` (int8), ``t_final``, ``settle_time``, ``peak_angle``,
+/// ``peak_torque``, ``peak_voltage``, ``peak_current``, ``cost``, ``K``, ``done`` (bool) and,
+/// with ``log_every``, ``t``, ``x``, ``u``, ``n_samples``. With ``out`` it writes into those
+/// arrays in place. Ctrl-C stops the runs still going, writes the finished ones (``done``)
+/// and raises KeyboardInterrupt. The engine of ``dip.simulate_batch``.
 #[pyfunction]
 #[pyo3(signature = (spec, start=0, stop=None, threads=None, out=None))]
 fn run_batch<'py>(

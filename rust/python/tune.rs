@@ -38,8 +38,13 @@ fn gain(lin: &PyLinear, k: &Bound<'_, PyAny>) -> PyResult<DMatrix<f64>> {
     matrix(k, "K", Some(m), Some(n))
 }
 
-/// PIDs for both joints: loop j crosses over at `wc[j]` rad/s with phase margin `pm[j]` deg
-/// on the LQR closed loop (times the motors' current lag).
+/// A PID per joint in front of the LQR loop ``u = -K x``: loop j (input j, output j)
+/// crosses over at ``wc[j]`` rad/s with phase margin ``pm[j]`` degrees (a scalar for both
+/// loops, or a pair), on the plant of ``loop_response``. ``C(s) = kp (1 + 1/(Ti s) +
+/// Td s/(Td/N s + 1))`` with ``Ti = alpha Td``, ``N = n_filter``; a PI when the loop needs
+/// phase lag. The reachable controller phase is (-90, +55.67] deg for the defaults; targets
+/// outside it, or whose tuned loop would be unstable, raise InvalidParameterError naming
+/// ``wc``/``pm`` (with the reachable range). Gains in the units of ``lin``'s inputs.
 #[pyfunction(name = "tune_pid")]
 #[pyo3(
     signature = (lin, K, wc, pm=None, motors=None, alpha=4.0, n_filter=10.0),
@@ -67,8 +72,10 @@ pub(crate) fn py_tune_pid(
     Ok((PyPid { inner: p1 }, PyPid { inner: p2 }))
 }
 
-/// `G_j(j w)`: channel `joint -> joint` of the LQR closed loop, times the motor's current
-/// lag; a complex for a scalar `w`, else a complex array of `w`'s shape.
+/// ``G_j(j w) = [C (j w I - (A - B K))^-1 B]_jj`` for ``j = joint`` (0 or 1), times the
+/// motor's current lag ``1 / (tau_e j w + 1)`` (``tau_e = L/R``) with ``motors``: the plant
+/// the PID of that joint is tuned on. A complex for a scalar ``w``, else an array of its
+/// shape.
 #[pyfunction(name = "loop_response")]
 #[pyo3(signature = (lin, K, w, joint, motors=None))]
 #[allow(non_snake_case)]
