@@ -419,6 +419,42 @@ def test_sweep_interrupted_keeps_its_result_and_message_through_pickle(sweep_obj
     assert str(back) == "stopped by the user" and back.result is None
 
 
+# ------------------------------------------------------- rebuilding validates its state
+
+
+def test_a_tampered_pickle_state_gets_the_constructors_errors():
+    """What ``__reduce__`` rebuilds from is checked by the same rules as the constructors."""
+    good = dip.Model.paper().__reduce__()[1]
+    with pytest.raises(dip.InvalidParameterError, match="p1"):
+        dip.Model._from_state(good[0], [float("nan"), *good[1][1:]], good[2])
+    with pytest.raises(dip.InvalidParameterError, match="l2"):
+        dip.Model._from_state(good[0], good[1], (1.0, -1.0))
+    motor = list(MAXON.__reduce__()[1])
+    motor[1] = -2.0
+    with pytest.raises(dip.InvalidParameterError, match="R"):
+        dip.Motor._from_state(*motor)
+    with pytest.raises(dip.InvalidParameterError, match="tt"):
+        dip.Pid(1.0, 0.5, 0.0, 0.0, float("inf"), True, -1.0)
+    lin = list(dip.Model.paper().linearize().__reduce__()[1])
+    with pytest.raises(dip.ShapeError, match="x_eq"):
+        dip.LinearModel._from_state(*lin[:4], [0.0, 0.0], *lin[5:])
+    with pytest.raises(dip.InvalidParameterError, match="input"):
+        dip.LinearModel._from_state(*lin[:6], "torque")
+    traj = list(OBJECTS["Trajectory-lqr"].__reduce__()[1])
+    bad = list(traj)
+    bad[1] = bad[1][:, :3]
+    with pytest.raises(dip.ShapeError, match="x"):
+        dip.Trajectory._from_state(*bad)
+    bad = list(traj)
+    bad[3] = "exploded"
+    with pytest.raises(dip.InvalidParameterError, match="status"):
+        dip.Trajectory._from_state(*bad)
+    bad = list(traj)
+    bad[10] = np.zeros((3, 2))
+    with pytest.raises(dip.ShapeError, match="current"):
+        dip.Trajectory._from_state(*bad)
+
+
 # ---------------------------------------------------------------------------- docstrings
 
 
@@ -511,6 +547,20 @@ def _stub_signature(node, drop_self):
     return out
 
 
+def _stub_defaults(node):
+    """``{parameter: default}`` for the stub's literal defaults (``...`` says nothing)."""
+    args = node.args
+    positional = args.posonlyargs + args.args
+    pairs = list(zip(positional[len(positional) - len(args.defaults) :], args.defaults))
+    pairs += [(a, d) for a, d in zip(args.kwonlyargs, args.kw_defaults) if d is not None]
+    out = {}
+    for a, d in pairs:
+        value = ast.literal_eval(d)
+        if value is not Ellipsis:
+            out[a.arg] = value
+    return out
+
+
 @pytest.mark.parametrize("name", sorted(_stub_docs()[1]))
 def test_stub_signatures_name_the_compiled_parameters(name):
     _, defs = _stub_docs()
@@ -535,3 +585,8 @@ def test_stub_signatures_name_the_compiled_parameters(name):
         assert want == got == []
         return
     assert got == want, name
+    compiled_defaults = {
+        p.name: p.default for p in sig.parameters.values() if p.default is not p.empty
+    }
+    for param, default in _stub_defaults(node).items():
+        assert compiled_defaults.get(param, "<none>") == default, f"{name}({param}=...)"
