@@ -567,9 +567,9 @@ def test_stub_signatures_name_the_compiled_parameters(name):
     node = defs[name]
     leaf = name.rsplit(".", 1)[-1]
     decorators = {d.id for d in node.decorator_list if isinstance(d, ast.Name)}
-    if "property" in decorators or (leaf.startswith("__") and leaf != "__init__"):
+    if "property" in decorators or (leaf.startswith("__") and leaf != "__new__"):
         return
-    compiled = getattr(dip._core, name.split(".")[0]) if leaf == "__init__" else _compiled(name)
+    compiled = getattr(dip._core, name.split(".")[0]) if leaf == "__new__" else _compiled(name)
     sig = inspect.signature(compiled)
     want = _stub_signature(node, drop_self="." in name and "staticmethod" not in decorators)
     got = [
@@ -590,3 +590,21 @@ def test_stub_signatures_name_the_compiled_parameters(name):
     }
     for param, default in _stub_defaults(node).items():
         assert compiled_defaults.get(param, "<none>") == default, f"{name}({param}=...)"
+
+
+def test_mypy_stubtest_finds_the_stub_consistent_with_the_extension(tmp_path):
+    """The check pydantic-core runs on its hand-written stub (skipped without mypy)."""
+    pytest.importorskip("mypy.stubtest")
+    # Type aliases exist only for type checkers; pyo3 adds __all__ to every module.
+    allow = tmp_path / "allowlist.txt"
+    allow.write_text(
+        "\n".join(f"dip._core.{n}" for n in ("__all__", "C128", "F64", "Input", "Status"))
+    )
+    res = subprocess.run(
+        [sys.executable, "-m", "mypy.stubtest", "dip._core", "--allowlist", str(allow)],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=300,
+    )
+    assert res.returncode == 0, res.stdout + res.stderr

@@ -9,11 +9,11 @@ Each docstring here repeats, word for word, the Rust doc comment that is the com
 object's ``__doc__`` (``tests/test_objects.py`` checks that they agree): edit both.
 """
 
-from typing import Literal
+from typing import Literal, final
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from typing_extensions import TypeAlias
+from typing_extensions import Self, TypeAlias
 
 __version__: str
 
@@ -45,6 +45,7 @@ class RiccatiError(DipError):
 class NotEquilibriumError(DipError):
     """The point given to ``linearize`` is not an equilibrium (the residual is given)."""
 
+@final
 class Model:
     """The double-pendulum model; holds no state. Build it with one of the static methods.
 
@@ -133,15 +134,16 @@ class Model:
         """Exact linearization at an equilibrium (upright by default; ``u_eq=None`` takes the
         gravity-holding input). Outputs ``y = [a1, a2]``. Raises NotEquilibriumError."""
 
+@final
 class LinearModel:
     """``x' = A x + B u``, ``y = C x + D u`` (C defaults to I, D to 0).
 
     Immutable values: equal when the matrices, the equilibrium and the input kind are;
     hashable; picklable."""
 
-    def __init__(
-        self, A: ArrayLike, B: ArrayLike, C: ArrayLike | None = None, D: ArrayLike | None = None
-    ) -> None: ...
+    def __new__(
+        cls, A: ArrayLike, B: ArrayLike, C: ArrayLike | None = None, D: ArrayLike | None = None
+    ) -> Self: ...
     @property
     def A(self) -> F64:
         """The state matrix, shape (n, n)."""
@@ -189,6 +191,7 @@ class LinearModel:
     def closed_loop(self, K: ArrayLike) -> LinearModel:
         """``(A - B K, B, C - D K, D)``: the loop ``u = r - K x`` with new input r."""
 
+@final
 class Motor:
     """A DC motor with gearbox and supply limit, one per joint (motor 2 between the links).
 
@@ -199,8 +202,8 @@ class Motor:
     Immutable values: equal when all eight numbers are; hashable; picklable;
     ``eval(repr(motor)) == motor``."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         *,
         L: float,
         R: float,
@@ -210,7 +213,7 @@ class Motor:
         B: float,
         n: float = 1.0,
         v_max: float = 6.0,
-    ) -> None: ...
+    ) -> Self: ...
     @staticmethod
     def paper() -> Motor:
         """The paper's motor: J, R, B solved from its printed transfer function, n = 1, 6 V."""
@@ -264,6 +267,7 @@ class Motor:
     def voltage_for(self, torque: float, w: float) -> tuple[float, float]:
         """``(V, delivered torque)`` of the static inverse model, V limited to the supply."""
 
+@final
 class Pid:
     """A sampled PID on one joint angle: derivative on the measurement through the filter
     ``kd s / (tf s + 1)``, back-calculation anti-windup (tracking time ``tt``, default
@@ -274,8 +278,8 @@ class Pid:
     Immutable values: equal when the gains, limit and tracking time are; hashable;
     picklable; ``eval(repr(pid)) == pid`` (with ``inf`` defined)."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         kp: float,
         ki: float = 0.0,
         kd: float = 0.0,
@@ -283,7 +287,7 @@ class Pid:
         out_max: float = ...,
         anti_windup: bool = True,
         tt: float | None = None,
-    ) -> None: ...
+    ) -> Self: ...
     @property
     def kp(self) -> float:
         """Proportional gain."""
@@ -305,6 +309,7 @@ class Pid:
     def frequency_response(self, w: float) -> complex:
         """``C(j w)`` of ``kp + ki/s + kd s/(tf s + 1)``, as a complex number."""
 
+@final
 class Trajectory:
     """A logged run of ``simulate``; time along axis 0.
 
