@@ -238,6 +238,8 @@ def test_equal_by_value_not_by_identity(name):
     assert operator.eq(again, obj) and not operator.ne(again, obj)
     assert obj != 1 and not operator.eq(obj, "x")
     assert obj != object()
+    with pytest.raises(TypeError):
+        obj < again  # noqa: B015 (no order: equality only)
 
 
 @pytest.mark.parametrize("a, b", _pairs_that_differ())
