@@ -1,19 +1,72 @@
 //! `dip.LinearModel`, `lqr`, `dlqr`, `c2d`.
 
 use super::convert::*;
+use super::value::{hash_floats, short_float};
+use crate::error::Error;
 use crate::linear::LinearModel as RsLinear;
+use crate::model::InputKind;
 use crate::{discretize, lqr};
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
 use pyo3::prelude::*;
+use std::hash::{Hash, Hasher};
 
-/// A linear state-space model.
-#[pyclass(name = "LinearModel", module = "dip", frozen)]
+/// ``x' = A x + B u``, ``y = C x + D u`` (C defaults to I, D to 0).
+///
+/// Immutable values: equal when the matrices, the equilibrium and the input kind are;
+/// hashable; picklable.
+#[pyclass(name = "LinearModel", module = "dip", frozen, eq, hash)]
+#[derive(PartialEq)]
 pub struct PyLinear {
     pub(crate) inner: RsLinear,
     pub(crate) x_eq: Option<Vec<f64>>,
     pub(crate) u_eq: Option<Vec<f64>>,
     pub(crate) input: Option<&'static str>,
+}
+
+impl Hash for PyLinear {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        let l = &self.inner;
+        for m in [&l.a, &l.b, &l.c, &l.d] {
+            m.shape().hash(state);
+            hash_floats(state, m.iter().copied());
+        }
+        for v in [&self.x_eq, &self.u_eq] {
+            v.as_ref().map(Vec::len).hash(state);
+            hash_floats(state, v.iter().flatten().copied());
+        }
+        self.input.hash(state);
+    }
+}
+
+/// What `LinearModel.__reduce__` pickles: `A, B, C, D`, the equilibrium and the input kind.
+type LinearState<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Option<Bound<'py, PyArray1<f64>>>,
+    Option<Bound<'py, PyArray1<f64>>>,
+    Option<&'static str>,
+);
+
+/// An equilibrium vector of `len` entries (`x_eq` or `u_eq`), finite.
+fn equilibrium(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    len: usize,
+) -> PyResult<Option<Vec<f64>>> {
+    let Some(obj) = obj else { return Ok(None) };
+    let (shape, v) = float_array(obj, name)?;
+    if shape != [len] {
+        return Err(to_py_err(Error::shape(
+            name,
+            format!("({len},)"),
+            crate::sweep::shape_text(&shape),
+        )));
+    }
+    crate::error::check_finite(name, &v).py()?;
+    Ok(Some(v))
 }
 
 #[pymethods]
@@ -46,18 +99,22 @@ impl PyLinear {
         })
     }
 
+    /// The state matrix, shape (n, n).
     #[getter(A)]
     fn a<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         mat_to_py(py, &self.inner.a)
     }
+    /// The input matrix, shape (n, m).
     #[getter(B)]
     fn b<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         mat_to_py(py, &self.inner.b)
     }
+    /// The output matrix, shape (p, n).
     #[getter(C)]
     fn c<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         mat_to_py(py, &self.inner.c)
     }
+    /// The feedthrough matrix, shape (p, m).
     #[getter(D)]
     fn d<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         mat_to_py(py, &self.inner.d)
@@ -72,42 +129,51 @@ impl PyLinear {
     fn u_eq<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
         self.u_eq.as_deref().map(|v| vec_to_py(py, v))
     }
-    /// Which input convention B refers to ("generalized" or "joint"), None if built from matrices.
+    /// Which input convention B refers to ("generalized" or "joint"), None if built from
+    /// matrices.
     #[getter]
     fn input(&self) -> Option<&'static str> {
         self.input
     }
+    /// n, the number of states.
     #[getter]
     fn nstates(&self) -> usize {
         self.inner.dims().0
     }
+    /// m, the number of inputs.
     #[getter]
     fn ninputs(&self) -> usize {
         self.inner.dims().1
     }
+    /// p, the number of outputs.
     #[getter]
     fn noutputs(&self) -> usize {
         self.inner.dims().2
     }
 
+    /// Eigenvalues of A, sorted by real part then imaginary part.
     fn poles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<numpy::Complex64>>> {
         Ok(complex_to_py(py, &self.inner.poles().py()?))
     }
+    /// The controllability matrix ``[B, A B, ..., A^(n-1) B]``, shape (n, n m).
     fn ctrb<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         mat_to_py(py, &self.inner.ctrb())
     }
+    /// The numerical rank of ``ctrb()`` (n: controllable).
     fn ctrb_rank(&self) -> usize {
         self.inner.ctrb_rank()
     }
+    /// The observability matrix ``[C; C A; ...; C A^(n-1)]``, shape (n p, n).
     fn obsv<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         mat_to_py(py, &self.inner.obsv())
     }
+    /// The numerical rank of ``obsv()`` (n: observable).
     fn obsv_rank(&self) -> usize {
         self.inner.obsv_rank()
     }
 
-    /// `(num, den)`: `num` of shape `(noutputs, ninputs, n + 1)`, `den` of shape `(n + 1,)`,
-    /// highest power first.
+    /// ``(num (noutputs, ninputs, n+1), den (n+1,))``, highest power first, over the
+    /// characteristic polynomial of A.
     fn tf<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyArray3<f64>>, F64Array1<'py>)> {
         let tf = self.inner.tf();
         let (n, m, p) = self.inner.dims();
@@ -116,7 +182,7 @@ impl PyLinear {
         Ok((num, vec_to_py(py, &tf.den)))
     }
 
-    /// The closed loop under `u = r - K x`: `(A - B K, B, C - D K, D)`.
+    /// ``(A - B K, B, C - D K, D)``: the loop ``u = r - K x`` with new input r.
     #[allow(non_snake_case)]
     fn closed_loop(&self, K: &Bound<'_, PyAny>) -> PyResult<PyLinear> {
         let (n, m, _) = self.inner.dims();
@@ -129,9 +195,54 @@ impl PyLinear {
         })
     }
 
+    /// Rebuilds a model from the state `__reduce__` gives (pickle, copy), validated as the
+    /// constructor and `Model.linearize` validate.
+    #[staticmethod]
+    #[allow(non_snake_case)]
+    #[pyo3(signature = (A, B, C, D, x_eq, u_eq, input))]
+    fn _from_state(
+        A: &Bound<'_, PyAny>,
+        B: &Bound<'_, PyAny>,
+        C: &Bound<'_, PyAny>,
+        D: &Bound<'_, PyAny>,
+        x_eq: Option<&Bound<'_, PyAny>>,
+        u_eq: Option<&Bound<'_, PyAny>>,
+        input: Option<&str>,
+    ) -> PyResult<Self> {
+        let mut lin = Self::new(A, B, Some(C), Some(D))?;
+        let (n, m, _) = lin.inner.dims();
+        lin.x_eq = equilibrium(x_eq, "x_eq", n)?;
+        lin.u_eq = equilibrium(u_eq, "u_eq", m)?;
+        lin.input = input.map(input_kind).transpose()?.map(InputKind::name);
+        Ok(lin)
+    }
+
+    /// Pickled as its exact matrices, equilibrium and input kind.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, LinearState<'py>)> {
+        let rebuild = py.get_type::<PyLinear>().getattr("_from_state")?;
+        let state = (
+            self.a(py)?,
+            self.b(py)?,
+            self.c(py)?,
+            self.d(py)?,
+            self.x_eq(py),
+            self.u_eq(py),
+            self.input,
+        );
+        Ok((rebuild, state))
+    }
+
     fn __repr__(&self) -> String {
         let (n, m, p) = self.inner.dims();
-        format!("LinearModel(nstates={n}, ninputs={m}, noutputs={p})")
+        let mut r = format!("LinearModel(nstates={n}, ninputs={m}, noutputs={p}");
+        if let Some(input) = self.input {
+            r += &format!(", input='{input}'");
+        }
+        if let Some(x) = &self.x_eq {
+            let x: Vec<String> = x.iter().map(|&v| short_float(v)).collect();
+            r += &format!(", x_eq=[{}]", x.join(", "));
+        }
+        r + ")"
     }
 }
 
@@ -167,7 +278,7 @@ pub(crate) fn lqr_to_py<'py>(py: Python<'py>, sol: &lqr::Lqr) -> PyResult<LqrRes
     ))
 }
 
-/// Continuous-time LQR: `(K, S, E)` as python-control's `lqr`.
+/// Continuous LQR ``(K, S, E)`` as python-control's ``lqr``: ``u = -K x``.
 #[pyfunction(name = "lqr")]
 #[allow(non_snake_case)]
 pub(crate) fn py_lqr<'py>(
@@ -181,7 +292,7 @@ pub(crate) fn py_lqr<'py>(
     lqr_to_py(py, &lqr::lqr(&a, &b, &q, &r).py()?)
 }
 
-/// Discrete-time LQR: `(K, S, E)` as python-control's `dlqr`.
+/// Discrete LQR ``(K, S, E)`` as python-control's ``dlqr``.
 #[pyfunction(name = "dlqr")]
 #[allow(non_snake_case)]
 pub(crate) fn py_dlqr<'py>(
@@ -195,7 +306,7 @@ pub(crate) fn py_dlqr<'py>(
     lqr_to_py(py, &lqr::dlqr(&a, &b, &q, &r).py()?)
 }
 
-/// Zero-order-hold discretization: `(Ad, Bd)`.
+/// Zero-order-hold discretization ``(Ad, Bd)``.
 #[pyfunction(name = "c2d")]
 #[allow(non_snake_case)]
 pub(crate) fn py_c2d<'py>(
