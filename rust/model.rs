@@ -250,12 +250,12 @@ const MIN_RELATIVE_DET: f64 = 1e-10;
 
 /// The mass matrix `[[p1, p3 c + p6], [., p2]]` must be safely positive definite for every
 /// `c` in `[-1, 1]`: with `off = |p3| + |p6|`, `1 - off^2 / (p1 p2) >= MIN_RELATIVE_DET`.
+/// Scale-free: whether `p1 p2` itself is representable is [`check_det_range`]'s question,
+/// asked after this one (a singular matrix is singular in any units).
 fn check_mass_matrix(p1: f64, p2: f64, off: f64) -> Result<()> {
     // As 1 - (off/p1)(off/p2): p1 p2 itself under- or overflows for extreme units.
     let rel_det = 1.0 - (off / p1) * (off / p2);
-    // A subnormal or zero determinant would make the accelerations overflow even when the
-    // matrix is well conditioned.
-    if rel_det.is_nan() || rel_det < MIN_RELATIVE_DET || !(p1 * p2 * rel_det).is_normal() {
+    if rel_det.is_nan() || rel_det < MIN_RELATIVE_DET {
         return Err(Error::MassMatrixNotPositiveDefinite {
             reason: format!(
                 "p1 p2 - (|p3| + |p6|)^2 = {:.6e} is not > 0 (relative {rel_det:.3e}, need >= \
@@ -434,8 +434,8 @@ impl Model {
                 ),
             });
         }
-        check_det_range(p1, p2)?;
         check_mass_matrix(p1, p2, p3.abs())?;
+        check_det_range(p1, p2)?;
         Ok(Model {
             p1,
             p2,
@@ -523,6 +523,9 @@ impl Model {
             return Err(blame(k));
         }
         let [p1, p2, p3, p4, p5] = coefficients;
+        if p1 > 0.0 && p2 > 0.0 {
+            check_mass_matrix(p1, p2, p3.abs())?;
+        }
         // blame(5): p1 p2 overflows; blame(6): it underflows (p1, p2 > 0 but tiny).
         let det = p1 * p2;
         if det.is_infinite() {
