@@ -144,7 +144,8 @@ def test_reproduce_without_matplotlib_still_writes_the_tables(tmp_path):
         timeout=120,
     )
     assert res.returncode == 0, res.stderr
-    assert 'pip install "dip[plot]"' in res.stderr
+    # `dip` on PyPI is another project: the hint names what installs matplotlib
+    assert 'pip install ".[plot]"' in res.stderr and "dip[plot]" not in res.stderr
     names = sorted(p.name for p in (tmp_path / "out").iterdir())
     assert names == ["feasibility.md", "paper_table.csv", "paper_table.md"]
 

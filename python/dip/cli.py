@@ -4,22 +4,64 @@ region-of-attraction and motor-sizing maps."""
 from __future__ import annotations
 
 import argparse
+import csv
+import io
+import re
 import sys
+import tempfile
 from pathlib import Path
 
-from dip import reproduce
+from dip import __version__, reproduce
+
+#: Largest ``--points`` per command: a roa grid is points^2 runs; past these a sweep takes
+#: days and its arrays gigabytes, so it is a typo rather than a request.
+MAX_ROA_POINTS = 1001
+MAX_MASS_POINTS = 10_000
+
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows each option's default, except where there is none to show (flags, None): those
+    options say in their help what happens without them."""
+
+    def _get_help_string(self, action):
+        if action.default is None or action.default is False or "default:" in (action.help or ""):
+            return action.help
+        return super()._get_help_string(action)
+
+
+def _out_problem(out: Path, names, force: bool) -> str | None:
+    """Why the outputs ``names`` cannot be written into ``out`` (None if they can). Checked
+    before any work, so a long run never ends in a traceback with nothing written."""
+    if out.exists() and not out.is_dir():
+        return f"invalid --out {out}: it is a file; expected a folder (existing or new)"
+    existing = [n for n in names if (out / n).exists()]
+    if existing and not force:
+        return f"{out} already holds {', '.join(existing)}; pass --force to overwrite"
+    folders = [n for n in existing if (out / n).is_dir()]
+    if folders:
+        return f"invalid --out {out}: {', '.join(folders)} in it is a folder; expected a file"
+    base = out
+    while not base.exists() and base != base.parent:
+        base = base.parent
+    if not base.is_dir():
+        return f"invalid --out {out}: {base} is a file; expected a folder"
+    # A probe file, not os.access: root passes access checks on read-only folders, and a
+    # read-only mount refuses writes whatever the mode bits say.
+    try:
+        with tempfile.TemporaryFile(dir=base):
+            pass
+    except OSError as e:
+        return f"invalid --out {out}: cannot write in {base} ({e.strerror}); expected a writable folder"
+    return None
 
 
 def _reproduce(args: argparse.Namespace) -> int:
     out = Path(args.out)
     plots = reproduce.have_matplotlib()
     names = reproduce.TABLES + (reproduce.FIGURES if plots else ())
-    existing = [n for n in names if (out / n).exists()]
-    if existing and not args.force:
-        print(
-            f"dip reproduce: {out} already holds {', '.join(existing)}; pass --force to overwrite",
-            file=sys.stderr,
-        )
+    problem = _out_problem(out, names, args.force)
+    if problem:
+        print(f"dip reproduce: error: {problem}", file=sys.stderr)
         return 2
     rows = reproduce.compare()
     files = reproduce.outputs(rows, plots)
@@ -29,8 +71,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     print(f"\nwrote {len(files)} files into {out}: {', '.join(files)}")
     if not plots:
         print(
-            'figures skipped: matplotlib is not installed; pip install "dip[plot]" '
-            "(or pip install matplotlib) to get them",
+            f"figures skipped: matplotlib is not installed; {reproduce.PLOT_HINT} to get them",
             file=sys.stderr,
         )
     bad = [r for r in rows if r.status == "MISMATCH"]
@@ -52,21 +93,25 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
-        prog="dip", description="Double inverted pendulum: model, linearize, control, simulate."
+        prog="dip",
+        description="Double inverted pendulum: model, linearize, control, simulate.",
+        formatter_class=_Help,
     )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     rep = sub.add_parser(
         "reproduce",
         help="reproduce the paper's printed numbers (printed vs computed table)",
         description="Write into DIR every number the paper prints next to the value dip "
         "computes (paper preset and physical uniform-rod model; Markdown and CSV), the "
-        "motor-feasibility answer, and PNG figures of Figs. 6-8 (with matplotlib).",
+        "motor-feasibility answer, and PNG figures of Figs. 6-8 (with matplotlib). The "
+        "paper's numbers come from the `paper` preset; `dip sweep` defaults to uniform rods, "
+        "as the Python API does.",
+        formatter_class=_Help,
     )
-    rep.add_argument(
-        "--out", metavar="DIR", default="dip-reproduce", help="output folder (default: %(default)s)"
-    )
+    rep.add_argument("--out", metavar="DIR", default="dip-reproduce", help="output folder")
     rep.add_argument("--force", action="store_true", help="overwrite existing files in DIR")
-    rep.set_defaults(func=_reproduce)
+    rep.set_defaults(func=_reproduce, parser=rep)
     _add_sweep(sub)
     return parser
 
@@ -84,14 +129,23 @@ def _positive(text: str) -> float:
     return v
 
 
-def _count(text: str) -> int:
+def _count(text: str, most: int | None = None) -> int:
     try:
         v = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}")
+    if v < 1 or (most is not None and v > most):
+        want = ">= 1" if most is None else f"in [1, {most}]"
+        raise argparse.ArgumentTypeError(f"expected an integer {want}, got {text!r}")
     return v
+
+
+def _count_upto(most: int):
+    def parse(text: str) -> int:
+        return _count(text, most)
+
+    parse.__name__ = "count"  # argparse names the type in its messages
+    return parse
 
 
 def _npz(arrays: dict) -> bytes:
@@ -104,16 +158,22 @@ def _npz(arrays: dict) -> bytes:
     return buf.getvalue()
 
 
-def _csv(header: list[str], columns: list) -> str:
-    import io
+def _cell(v) -> str:
+    """One CSV field: floats round-trip (``repr``), names and flags as plain words."""
+    v = v.item() if hasattr(v, "item") else v
+    if isinstance(v, bytes):
+        v = v.decode("utf-8")
+    return repr(v) if isinstance(v, float) else str(v)
 
+
+def _csv(header: list[str], columns: list) -> str:
     import numpy as np
 
     buf = io.StringIO()
-    cols = [np.ravel(c) for c in columns]
-    buf.write(",".join(header) + "\n")
-    for row in zip(*cols):
-        buf.write(",".join(repr(v.item()) if hasattr(v, "item") else repr(v) for v in row) + "\n")
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for row in zip(*(np.ravel(c) for c in columns)):
+        w.writerow([_cell(v) for v in row])
     return buf.getvalue()
 
 
@@ -128,9 +188,9 @@ def _png(draw) -> bytes | None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7.0, 5.6))
+    # constrained layout keeps the wrapped titles and the colour bar inside the figure
+    fig, ax = plt.subplots(figsize=(7.0, 5.6), layout="constrained")
     draw(ax)
-    fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=110)
     plt.close(fig)
@@ -144,12 +204,9 @@ def _sweep_write(args: argparse.Namespace, stem: str, compute, tables, draw) -> 
 
     out = Path(args.out)
     names = [f"{stem}.{args.format}"] + ([f"{stem}.png"] if reproduce.have_matplotlib() else [])
-    existing = [n for n in names if (out / n).exists()]
-    if existing and not args.force:
-        print(
-            f"dip sweep: {out} already holds {', '.join(existing)}; pass --force to overwrite",
-            file=sys.stderr,
-        )
+    problem = _out_problem(out, names, args.force)
+    if problem:
+        print(f"{args.parser.prog}: error: {problem}", file=sys.stderr)
         return 2
     interrupted = False
     try:
@@ -172,7 +229,7 @@ def _sweep_write(args: argparse.Namespace, stem: str, compute, tables, draw) -> 
     print(f"wrote {', '.join(files)} into {out}")
     if png is None:
         print(
-            'figure skipped: matplotlib is not installed; pip install "dip[plot]"',
+            f"figure skipped: matplotlib is not installed; {reproduce.PLOT_HINT}",
             file=sys.stderr,
         )
     return 130 if interrupted else 0
@@ -185,6 +242,7 @@ def _sweep_roa(args: argparse.Namespace) -> int:
     from dip import sweep
 
     model = dip.Model.paper() if args.model == "paper" else dip.Model.uniform_rods()
+    # the grid's size is checked by the parser; the arrays are allocated only here
     a = np.linspace(-args.a_max, args.a_max, args.points)
 
     def compute():
@@ -288,33 +346,65 @@ def _add_sweep(sub) -> None:
         "sweep",
         help="parameter maps from many runs: region of attraction, motor sizing",
         description="Run many closed-loop simulations in parallel and write the map as .npz "
-        "(or .csv) and a PNG heat map into DIR. Ctrl-C stops and writes what finished.",
+        "(or .csv) and a PNG heat map into DIR. Ctrl-C stops and writes what finished "
+        "(exit status 130).",
+        formatter_class=_Help,
     )
     what = sw.add_subparsers(dest="command_sweep", required=True, metavar="MAP")
 
     def common(p, stem):
-        p.add_argument(
-            "--out", metavar="DIR", default="dip-sweep", help="output folder (default: %(default)s)"
-        )
+        p.add_argument("--out", metavar="DIR", default="dip-sweep", help="output folder")
         p.add_argument("--force", action="store_true", help=f"overwrite {stem}.* in DIR")
         p.add_argument("--format", choices=("npz", "csv"), default="npz", help="table format")
         p.add_argument("--threads", type=_count, default=None, help="threads (default: all cores)")
+        p.set_defaults(parser=p)
 
     roa = what.add_parser(
         "roa",
         help="region of attraction over initial angles (a1, a2)",
         description="Which initial angles (a1, a2), rates zero, the controller recovers, and "
         "how fast: roa.npz|csv and roa.png.",
+        formatter_class=_Help,
     )
-    roa.add_argument("--model", choices=("paper", "uniform"), default="paper")
-    roa.add_argument("--controller", choices=("lqr", "lqr+pid", "motors"), default="lqr")
+    roa.add_argument(
+        "--model",
+        choices=("uniform", "paper"),
+        default="uniform",
+        help="links: uniform rods m = 0.5 kg, l = 1 m (Model.uniform_rods(), the Python API's "
+        "default) or the paper's preset (Model.paper(), what `dip reproduce` uses)",
+    )
+    roa.add_argument(
+        "--controller",
+        choices=("lqr", "lqr+pid", "motors"),
+        default="lqr",
+        help="LQR on the links, LQR + the paper's tuned PID, or LQR through maxon motors",
+    )
     roa.add_argument("--a-max", type=_positive, default=1.5, help="grid half-width, rad")
-    roa.add_argument("--points", type=_count, default=41, help="grid points per angle")
+    roa.add_argument(
+        "--points",
+        type=_count_upto(MAX_ROA_POINTS),
+        default=41,
+        help=f"grid points per angle, 1 to {MAX_ROA_POINTS} (points^2 runs)",
+    )
     roa.add_argument("--t-end", type=_positive, default=10.0, help="run length, s")
-    roa.add_argument("--dt", type=_positive, default=None, help="plant step, s")
-    roa.add_argument("--control-dt", type=_positive, default=None, help="controller period, s")
-    roa.add_argument("--u-max", type=_positive, default=None, help="torque limit, N m")
-    roa.add_argument("--angle-limit", type=_positive, default=math.pi / 2, help="fall angle, rad")
+    roa.add_argument(
+        "--dt", type=_positive, default=None, help="plant step, s (default: 1e-3, 1e-4 with motors)"
+    )
+    roa.add_argument(
+        "--control-dt",
+        type=_positive,
+        default=None,
+        help="controller period, s, a multiple of --dt (default: every step, 1e-3 with motors)",
+    )
+    roa.add_argument(
+        "--u-max", type=_positive, default=None, help="torque limit, N m (default: none)"
+    )
+    roa.add_argument(
+        "--angle-limit",
+        type=_positive,
+        default=math.pi / 2,
+        help="fall angle, rad (default: pi/2, below horizontal)",
+    )
     roa.add_argument("--settle-tol", type=_positive, default=1e-2, help="settled: |x| below")
     common(roa, "roa")
     roa.set_defaults(func=_sweep_roa)
@@ -325,10 +415,16 @@ def _add_sweep(sub) -> None:
             help=f"smallest {label} that holds the arm, over link masses",
             description=f"The smallest {label} with which two maxon RE 25 motors hold uniform "
             f"rods (m1 = m2 = m) from a1 = 0.1: min_{name}.npz|csv and min_{name}.png.",
+            formatter_class=_Help,
         )
         p.add_argument("--m-min", type=_positive, default=0.1, help="smallest mass, kg")
         p.add_argument("--m-max", type=_positive, default=2.0, help="largest mass, kg")
-        p.add_argument("--points", type=_count, default=8, help="masses")
+        p.add_argument(
+            "--points",
+            type=_count_upto(MAX_MASS_POINTS),
+            default=8,
+            help=f"masses, 1 to {MAX_MASS_POINTS}",
+        )
         p.add_argument("--l1", type=_positive, default=1.0, help="link 1 length, m")
         p.add_argument("--l2", type=_positive, default=1.0, help="link 2 length, m")
         if name == "gear":
@@ -337,17 +433,56 @@ def _add_sweep(sub) -> None:
         else:
             p.add_argument("--v-lo", type=_positive, default=0.1, help="lowest supply, V")
             p.add_argument("--v-hi", type=_positive, default=100.0, help="highest supply, V")
-        p.add_argument("--tol", type=_positive, default=0.01, help="relative tolerance")
+        p.add_argument("--tol", type=_positive, default=0.01, help="relative tolerance, > 0")
         p.add_argument("--t-end", type=_positive, default=10.0, help="run length, s")
         p.add_argument("--dt", type=_positive, default=1e-5, help="plant step, s")
-        p.add_argument("--control-dt", type=_positive, default=1e-3, help="controller period")
+        p.add_argument("--control-dt", type=_positive, default=1e-3, help="controller period, s")
         common(p, f"min_{name}")
         p.set_defaults(func=_sweep_holding)
 
 
+# Library argument names that are not an option's dest, and the options they come from.
+_API_NAMES = {
+    "a1": "--a-max/--points",
+    "a2": "--a-max/--points",
+    "m1": "--m-min/--m-max",
+    "m2": "--m-min/--m-max",
+    "range": "--n-lo/--n-hi",
+}
+
+
+def _in_cli_words(message: str, parser: argparse.ArgumentParser) -> str:
+    """A library error in the words of the command line: ``invalid t_end = 1: ...`` becomes
+    ``invalid --t-end = 1: ...``; the run index is dropped (every run got the same option)."""
+    names = dict(_API_NAMES)
+    for action in parser._actions:
+        if action.option_strings and action.dest not in ("help", "parser"):
+            names[action.dest] = action.option_strings[0]
+    if "v_lo" in names:
+        names["range"] = "--v-lo/--v-hi"
+    message = re.sub(r"^run \d+ \(batch index [^)]*\)\): ", "", message)
+    return re.sub(
+        r"\b([a-z][a-z0-9_]*) = ",
+        lambda m: f"{names[m[1]]} = " if m[1] in names else m[0],
+        message,
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
+    import dip
+
     args = build_parser().parse_args(argv)
-    return args.func(args)
+    try:
+        return args.func(args)
+    except dip.DipError as e:
+        # A value the parser cannot judge alone (a --t-end that is no multiple of --dt): the
+        # library's rule decides, and its message goes out as a usage error, not a traceback.
+        print(f"{args.parser.prog}: error: {_in_cli_words(str(e), args.parser)}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        # Before any run finished (a sweep's own interrupt is handled where it writes).
+        print(f"{args.parser.prog}: interrupted; nothing written", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -1,4 +1,5 @@
-"""PNG figures of the paper's Figs. 6-8 (needs matplotlib: ``pip install "dip[plot]"``)."""
+"""PNG figures of the paper's Figs. 6-8 (needs matplotlib: ``pip install ".[plot]"`` from
+the source tree, or ``pip install matplotlib``)."""
 
 from __future__ import annotations
 

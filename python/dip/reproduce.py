@@ -113,6 +113,10 @@ def write_atomic(path: Path, data: str | bytes) -> None:
         raise
 
 
+#: How to get the figures. ``dip`` on PyPI is an unrelated project, so the extra is named by
+#: the source tree, never as ``dip[plot]``.
+PLOT_HINT = 'pip install ".[plot]" from the dip source tree, or pip install matplotlib'
+
 TABLES = ("paper_table.md", "paper_table.csv", "feasibility.md")
 FIGURES = ("fig6_open_loop.png", "fig7_lqr_pid.png", "fig8_motors.png")
 

@@ -48,9 +48,9 @@ Each task uses one thread unless ``threads`` says otherwise. With Dask::
                                                    # dask-jobqueue on SLURM/PBS, dask-kubernetes ...)
     res = dip.simulate_batch(..., executor=client.get_executor())
 
-Every worker needs the same version of dip installed (``pip install dip`` in the workers'
-environment); the task sends only the spec and a run range. Workers running the same dip
-version give a local run's numbers bit for bit (IEEE-754 arithmetic in a fixed order; if
+Every worker needs the same version of dip installed (``pip install .`` from this source tree
+in the workers' environment: ``dip`` on PyPI is an unrelated project); the task sends only
+the spec and a run range. Workers running the same dip version give a local run's numbers bit for bit (IEEE-754 arithmetic in a fixed order; if
 their CPU or C library differ from yours, check a few runs one by one). A
 ``concurrent.futures.ProcessPoolExecutor`` works the same way on one machine (any start
 method: the thread pools are rebuilt in a forked child).
@@ -62,7 +62,8 @@ the controller (LQR, LQR + PID, or LQR through motors) recovers and how fast;
 :func:`min_gear_ratio_map` and :func:`min_supply_map` find, per link mass, the smallest gear
 ratio or supply voltage with which the motors hold the arm (a scan then bisection, all masses
 in parallel). :func:`plot_region_of_attraction` and :func:`plot_holding_map` draw them
-(matplotlib: ``pip install "dip[plot]"``); ``dip sweep roa|gear|supply`` writes both.
+(matplotlib: ``pip install ".[plot]"`` from the source tree, or ``pip install matplotlib``);
+``dip sweep roa|gear|supply`` writes both.
 """
 
 from __future__ import annotations
@@ -280,7 +281,8 @@ class _Reporter:
             except ImportError:
                 if progress is True:
                     raise ImportError(
-                        'progress=True needs tqdm: pip install "dip[progress]" (or pip install tqdm)'
+                        "progress=True needs tqdm: pip install tqdm "
+                        '(or pip install ".[progress]" from the source tree)'
                     ) from None
                 tqdm = None
             if tqdm is not None and (progress is True or _stderr_is_tty()):
@@ -551,7 +553,7 @@ class RegionOfAttraction:
 
     ``recovered[i, j]``: the run completed and settled (``settle_time`` finite);
     ``fell[i, j]``: it passed the angle limit (or diverged). ``result`` is the whole
-    :class:`SweepResult` (batch shape ``(len(a1), len(a2))``).
+    :class:`SweepResult` (batch shape ``(len(a1), len(a2))``); ``model`` the links swept.
     """
 
     a1: np.ndarray
@@ -561,6 +563,7 @@ class RegionOfAttraction:
     settle_time: np.ndarray
     controller: str
     result: SweepResult
+    model: Model | None = None
 
     @property
     def fraction_recovered(self) -> float:
@@ -651,35 +654,45 @@ def region_of_attraction(
     if controller == "lqr+pid" and pid is None:
         pid = tuned_pid(model, K, q, r)
     dt = 1e-3 if dt is None else dt
-    res = simulate_batch(
-        model,
-        x0,
-        t_end,
-        dt,
-        K=K,
-        control_dt=control_dt,
-        u_max=u_max,
-        angle_limit=angle_limit,
-        input=input,
-        pid=pid,
-        motors=motors,
-        q=q,
-        r=r,
-        settle_tol=settle_tol,
-        threads=threads,
-        chunk_size=chunk_size,
-        progress=progress,
-        executor=executor,
-    )
-    return RegionOfAttraction(
-        a1=a1,
-        a2=a2,
-        recovered=res.done & (res.status == 0) & np.isfinite(res.settle_time),
-        fell=res.done & ((res.status == 1) | (res.status == 2)),
-        settle_time=res.settle_time,
-        controller=controller,
-        result=res,
-    )
+
+    def region(res: SweepResult) -> RegionOfAttraction:
+        return RegionOfAttraction(
+            a1=a1,
+            a2=a2,
+            recovered=res.done & (res.status == 0) & np.isfinite(res.settle_time),
+            fell=res.done & ((res.status == 1) | (res.status == 2)),
+            settle_time=res.settle_time,
+            controller=controller,
+            result=res,
+            model=model,
+        )
+
+    try:
+        res = simulate_batch(
+            model,
+            x0,
+            t_end,
+            dt,
+            K=K,
+            control_dt=control_dt,
+            u_max=u_max,
+            angle_limit=angle_limit,
+            input=input,
+            pid=pid,
+            motors=motors,
+            q=q,
+            r=r,
+            settle_tol=settle_tol,
+            threads=threads,
+            chunk_size=chunk_size,
+            progress=progress,
+            executor=executor,
+        )
+    except SweepInterrupted as e:
+        # Re-raised with the map of what finished, so callers (the CLI) find the same type
+        # in ``.result`` as a completed call returns.
+        raise SweepInterrupted(region(e.result), str(e)) from e
+    return region(res)
 
 
 @dataclass
@@ -947,9 +960,9 @@ def _pyplot():
     try:
         import matplotlib.pyplot as plt
     except ImportError:
-        raise ImportError(
-            'plotting needs matplotlib: pip install "dip[plot]" (or pip install matplotlib)'
-        ) from None
+        from dip.reproduce import PLOT_HINT
+
+        raise ImportError(f"plotting needs matplotlib: {PLOT_HINT}") from None
     return plt
 
 
