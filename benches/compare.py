@@ -47,8 +47,9 @@ DT = 1e-4
 X0 = np.array([0.1, 0.0, -0.1, 0.0])
 ROUNDS = 5
 
-# Lumped coefficients of two uniform rods, as a user would derive them (DESIGN.md):
-# mass matrix [[P1, P3 c], [P3 c, P2]], gravity terms P4 sin a1, P5 sin a2.
+# Lumped coefficients of two uniform rods, as a user would derive them (the equations of
+# motion in rust/model.rs's module documentation; the mass matrix in README.md, "The two
+# models"): mass matrix [[P1, P3 c], [P3 c, P2]], gravity terms P4 sin a1, P5 sin a2.
 I1, I2 = M1 * L1**2 / 12, M2 * L2**2 / 12
 C1, C2 = L1 / 2, L2 / 2
 P1 = I1 + M1 * C1**2 + M2 * L1**2

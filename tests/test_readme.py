@@ -3,6 +3,8 @@
 import re
 from pathlib import Path
 
+import numpy as np
+
 README = Path(__file__).resolve().parents[1] / "README.md"
 
 
@@ -12,6 +14,10 @@ def test_readme_python_blocks_run():
     namespace: dict = {}
     for block in blocks:
         exec(compile(block, str(README), "exec"), namespace)  # noqa: S102
+    # The Sweeps example shows settle times: each run that completed has settled by t_end.
+    res = namespace["res"]
+    completed = res.status == 0
+    assert completed.sum() >= 10 and np.all(np.isfinite(res.settle_time[completed]))
     traj = namespace["traj"]
     assert traj.status == "completed"
     assert abs(traj.voltage).max() <= namespace["mot"].v_max
