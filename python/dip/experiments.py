@@ -1,11 +1,14 @@
 """The paper's section 4 and 5 experiments, as data (figures are drawn in `dip.figures`).
 
 - Fig. 6: open loop under steps ``M1 = M2 = 1 N m`` for 10 s. The paper simulates the linear
-  model (angles grow like ``e^{7.96 t}``, to ~1e11); we give that, exactly (zero-order hold
-  of a step is exact), and the nonlinear pendulum, which falls and tumbles.
+  model (angles grow like ``e^{7.96 t}``, past 1e30 rad by 10 s); we give that, exactly
+  (zero-order hold of a step is exact), and the nonlinear pendulum, which falls and tumbles.
 - Fig. 7: LQR + PID (tuned by `dip.tune_pid`) on the nonlinear model from a tilt.
 - Fig. 8: the same loop through DC motors on a 6 V supply: the paper's motor taken literally,
   and a real geared motor (maxon RE 25 + GP 32 A) that holds the arm.
+
+Within one figure every PID is tuned to the same target (:func:`common_pid_target`), so the
+panels differ by the plant alone.
 - Feasibility: can the paper's motors hold the arm within 6 V? Static budget and simulation.
 
 Each experiment runs for both models: the ``paper`` preset and the physical uniform rods.
@@ -22,6 +25,8 @@ import dip
 T_END = 10.0
 DT = 1e-4
 CONTROL_DT = 1e-3
+#: Sample period of the open-loop curves (Fig. 6), s.
+OPEN_LOOP_DT = 1e-3
 X0 = np.array([0.1, 0.0, -0.1, 0.0])
 Q = np.diag([1.0, 0.0, 1.0, 0.0])
 R = np.eye(2)
@@ -38,7 +43,12 @@ def models() -> dict[str, dip.Model]:
 
 @dataclass
 class Series:
-    """One curve set: time and the two angles (and optional extras)."""
+    """One curve set: time and the two angles, and what else the run logged.
+
+    ``u``: the controller's torques (generalized ``M1, M2`` on bare links, N m); with motors
+    ``torque`` (physical joint torques the motors deliver, N m), ``current`` (A) and
+    ``voltage`` (V). ``status``, ``message`` and ``angle_limit`` say how the run ended.
+    """
 
     label: str
     t: np.ndarray
@@ -46,21 +56,28 @@ class Series:
     a2: np.ndarray
     status: str = "completed"
     voltage: np.ndarray | None = None
+    u: np.ndarray | None = None
+    torque: np.ndarray | None = None
+    current: np.ndarray | None = None
+    message: str = ""
+    angle_limit: float | None = None
+    pid_target: tuple | None = None
 
 
 def open_loop(model: dip.Model) -> tuple[Series, Series]:
     """Fig. 6: the linear model (exact ZOH of the step) and the nonlinear model, both under
     ``M1 = M2 = 1 N m`` from rest upright."""
     lin = model.linearize()
-    ad, bd = dip.c2d(lin.A, lin.B, 1e-2)
+    ad, bd = dip.c2d(lin.A, lin.B, OPEN_LOOP_DT)
     u = np.array([1.0, 1.0])
-    n = round(T_END / 1e-2)
+    n = round(T_END / OPEN_LOOP_DT)
     xs = np.zeros((n + 1, 4))
     for k in range(n):
         xs[k + 1] = ad @ xs[k] + bd @ u
-    t = np.arange(n + 1) * 1e-2
+    t = np.arange(n + 1) * OPEN_LOOP_DT
     linear = Series("linear model", t, xs[:, 0], xs[:, 2])
-    traj = dip.simulate(model, np.zeros(4), T_END, DT, u_ref=u, log_every=100)
+    log_every = round(OPEN_LOOP_DT / DT)
+    traj = dip.simulate(model, np.zeros(4), T_END, DT, u_ref=u, log_every=log_every)
     nonlinear = Series("nonlinear model", traj.t, traj.x[:, 0], traj.x[:, 2], traj.status)
     return linear, nonlinear
 
@@ -70,16 +87,41 @@ def lqr_gain(model: dip.Model, input: str = "generalized") -> np.ndarray:
     return dip.lqr(lin.A, lin.B, Q, R)[0]
 
 
-def tuned_pid(model: dip.Model, K: np.ndarray, motors=None, input: str = "generalized"):
+def tuned_pid(
+    model: dip.Model, K: np.ndarray, motors=None, input: str = "generalized", targets=None
+):
     """``(pid_pair, (wc, pm))``: the PID pair the tuner picks for this model's LQR loop (and
-    motors) at the first target of ``PID_TARGETS`` it can meet, or ``(None, None)``."""
+    motors) at the first of ``targets`` (default ``PID_TARGETS``) it can meet, or
+    ``(None, None)``."""
     lin = model.linearize(input=input)
-    for wc, pm in PID_TARGETS:
+    for wc, pm in PID_TARGETS if targets is None else targets:
         try:
             return dip.tune_pid(lin, K, wc, pm=pm, motors=motors), (wc, pm)
         except dip.InvalidParameterError:
             continue
     return None, None
+
+
+def _setup(model: dip.Model, motor: dip.Motor | None):
+    """``(design model, K, input)`` of the LQR loop on ``model`` (with ``motor`` folded in)."""
+    if motor is None:
+        return model, lqr_gain(model), "generalized"
+    design = model.with_motors(motor)
+    return design, lqr_gain(design, input="joint"), "joint"
+
+
+def common_pid_target(setups) -> tuple | None:
+    """The first target of ``PID_TARGETS`` the tuner meets for every ``(model, motor)`` of
+    ``setups`` (``motor`` None for bare links), or None: one figure, one target, so its
+    panels compare plants rather than tunings."""
+    loops = [_setup(model, motor) + (motor,) for model, motor in setups]
+    for target in PID_TARGETS:
+        if all(
+            tuned_pid(design, K, motor, input, targets=[target])[0] is not None
+            for design, K, input, motor in loops
+        ):
+            return target
+    return None
 
 
 def _pid_label(target) -> str:
@@ -90,20 +132,41 @@ def _pid_label(target) -> str:
     )
 
 
-def lqr_pid(model: dip.Model) -> tuple[Series, tuple]:
-    """Fig. 7: LQR + tuned PID on the nonlinear model from ``X0``."""
+def lqr_pid(model: dip.Model, target: tuple | None = None) -> tuple[Series, tuple]:
+    """Fig. 7: LQR + tuned PID (at ``target``, default the first the tuner meets) on the
+    nonlinear model from ``X0``."""
     K = lqr_gain(model)
-    pid, target = tuned_pid(model, K)
+    pid, target = tuned_pid(model, K, targets=None if target is None else [target])
     traj = dip.simulate(model, X0, T_END, DT, K=K, control_dt=CONTROL_DT, pid=pid, log_every=10)
-    return Series(_pid_label(target), traj.t, traj.x[:, 0], traj.x[:, 2], traj.status), pid
+    series = Series(
+        _pid_label(target),
+        traj.t,
+        traj.x[:, 0],
+        traj.x[:, 2],
+        traj.status,
+        u=traj.u,
+        message=traj.message,
+        pid_target=target,
+    )
+    return series, pid
 
 
-def with_motors(model: dip.Model, motor: dip.Motor, label: str, dt: float) -> Series:
-    """Fig. 8: LQR + PID through two motors; K and the PID are designed on the links with
-    the motors' reflected inertia and friction folded in."""
-    design = model.with_motors(motor)
-    K = lqr_gain(design, input="joint")
-    pid, target = tuned_pid(design, K, motors=motor, input="joint")
+def fig7_runs() -> dict[str, Series]:
+    """Fig. 7 for both models, one PID target for both."""
+    ms = models()
+    target = common_pid_target([(m, None) for m in ms.values()])
+    return {name: lqr_pid(m, target)[0] for name, m in ms.items()}
+
+
+def with_motors(
+    model: dip.Model, motor: dip.Motor, label: str, dt: float, target: tuple | None = None
+) -> Series:
+    """Fig. 8: LQR + PID (at ``target``, default the first the tuner meets) through two
+    motors; K and the PID are designed on the links with the motors' reflected inertia and
+    friction folded in."""
+    design, K, _ = _setup(model, motor)
+    targets = None if target is None else [target]
+    pid, target = tuned_pid(design, K, motors=motor, input="joint", targets=targets)
     traj = dip.simulate(
         model,
         X0,
@@ -117,17 +180,41 @@ def with_motors(model: dip.Model, motor: dip.Motor, label: str, dt: float) -> Se
         angle_limit=np.pi,
         log_every=max(1, round(1e-3 / dt)),
     )
-    label = f"{label}, {_pid_label(target)}"
-    return Series(label, traj.t, traj.x[:, 0], traj.x[:, 2], traj.status, traj.voltage)
+    return Series(
+        label,
+        traj.t,
+        traj.x[:, 0],
+        traj.x[:, 2],
+        traj.status,
+        traj.voltage,
+        torque=traj.torque,
+        current=traj.current,
+        message=traj.message,
+        angle_limit=np.pi,
+        pid_target=target,
+    )
 
 
-def motor_runs(model: dip.Model) -> list[Series]:
+#: Fig. 8's motors: (motor, label, plant step). The paper motor's electrical time constant
+#: L/R and rotor B/J need a 10 us step.
+def _fig8_motors():
+    return [
+        (dip.Motor.maxon_re25_gp32a(), "maxon RE 25 + GP 32 A (86:1)", DT),
+        (dip.Motor.paper(), "paper's motor, n = 1", 1e-5),
+    ]
+
+
+def motor_runs(model: dip.Model, target: tuple | None = None) -> list[Series]:
     """Fig. 8 for one model: the realistic motor, and the paper's motor taken literally
     (direct drive, n = 1: it cannot hold the arm)."""
-    return [
-        with_motors(model, dip.Motor.maxon_re25_gp32a(), "maxon RE 25 + GP 32 A (86:1)", DT),
-        with_motors(model, dip.Motor.paper(), "paper's motor, n = 1", 1e-5),
-    ]
+    return [with_motors(model, m, label, dt, target) for m, label, dt in _fig8_motors()]
+
+
+def fig8_runs() -> dict[str, list[Series]]:
+    """Fig. 8 for both models and both motors, one PID target for all four loops."""
+    ms = models()
+    target = common_pid_target([(m, motor) for m in ms.values() for motor, _, _ in _fig8_motors()])
+    return {name: motor_runs(m, target) for name, m in ms.items()}
 
 
 @dataclass

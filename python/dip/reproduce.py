@@ -147,10 +147,6 @@ def outputs(rows: list[Row], plots: bool) -> dict[str, str | bytes]:
         files["fig6_open_loop.png"] = figures.fig6(
             {name: experiments.open_loop(m) for name, m in models.items()}
         )
-        files["fig7_lqr_pid.png"] = figures.fig7(
-            {name: experiments.lqr_pid(m)[0] for name, m in models.items()}
-        )
-        files["fig8_motors.png"] = figures.fig8(
-            {name: experiments.motor_runs(m) for name, m in models.items()}
-        )
+        files["fig7_lqr_pid.png"] = figures.fig7(experiments.fig7_runs())
+        files["fig8_motors.png"] = figures.fig8(experiments.fig8_runs())
     return files
