@@ -193,3 +193,20 @@ def test_holding_map_title_fits_in_the_figure():
         ax = dip.plot_holding_map(hm)
         assert ax.get_xlabel() and ax.get_ylabel() and "uniform rods" in ax.get_title()
         _within_figure(ax.figure, ax.title)
+
+
+def test_roa_of_an_interrupted_sweep_shows_the_runs_not_done(roa):
+    """A map cut short by Ctrl-C: its share recovered is of the runs done, and its title
+    says how many ran."""
+    import dataclasses
+
+    done = np.zeros_like(roa.result.done)
+    done[:4] = True
+    result = dataclasses.replace(roa.result, done=done)
+    part = dataclasses.replace(
+        roa, result=result, recovered=roa.recovered & done, fell=roa.fell & done
+    )
+    title = dip.plot_region_of_attraction(part).get_title()
+    share = round(100 * np.sum(roa.recovered[:4]) / done.sum())
+    assert f"{done.sum()} of {done.size} runs: {share:.0f}% recovered" in title
+    assert "white: not run" in title

@@ -1013,8 +1013,10 @@ def plot_region_of_attraction(roa: RegionOfAttraction, ax=None):
     data = np.ma.masked_where(~roa.recovered, roa.settle_time)
     mesh = ax.pcolormesh(x_edges, y_edges, data, shading="flat", cmap="viridis")
     if not done.all():
-        white = np.ma.masked_where(done, np.ones(done.shape))
-        ax.pcolormesh(x_edges, y_edges, white, shading="flat", cmap="binary", vmin=0, vmax=10)
+        from matplotlib.colors import ListedColormap
+
+        not_run = np.ma.masked_where(done, np.ones(done.shape))
+        ax.pcolormesh(x_edges, y_edges, not_run, shading="flat", cmap=ListedColormap(["white"]))
     # Row by row, each run of consecutive fallen cells becomes one rectangle on the cell
     # edges (contour hatching interpolates between cell centres and misses the cells).
     fell = np.asarray(roa.fell, dtype=bool)
@@ -1041,10 +1043,12 @@ def plot_region_of_attraction(roa: RegionOfAttraction, ax=None):
     ax.set_ylabel("a1(0), rad")
     spec = roa.result.spec
     runs = f"{int(done.sum())} of {done.size} runs" if not done.all() else f"{done.size} runs"
+    # of the runs done: an interrupted map's unrun cells are no verdict
+    share = np.sum(roa.recovered) / max(int(done.sum()), 1)
     ax.set_title(
         f"region of attraction: {_model_label(roa.model)}, {roa.controller}\n"
         f"u_max {_limit_label(spec.get('u_max'))}, t_end {spec['t_end']:g} s, {runs}: "
-        f"{100 * roa.fraction_recovered:.0f}% recovered\n"
+        f"{100 * share:.0f}% recovered\n"
         "(grey: not recovered; hatched: fell" + ("; white: not run)" if not done.all() else ")"),
         fontsize=9,
     )
