@@ -480,8 +480,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{args.parser.prog}: error: {_in_cli_words(str(e), args.parser)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        # Before any run finished (a sweep's own interrupt is handled where it writes).
-        print(f"{args.parser.prog}: interrupted; nothing written", file=sys.stderr)
+        # Outside a sweep's runs (a sweep's own interrupt is handled where it writes): no
+        # traceback; files already renamed into place are whole, the rest never started.
+        print(f"{args.parser.prog}: interrupted", file=sys.stderr)
         return 130
 
 
