@@ -113,6 +113,10 @@ def write_atomic(path: Path, data: str | bytes) -> None:
         raise
 
 
+#: How to get the figures. ``dip`` on PyPI is an unrelated project, so the extra is named by
+#: the source tree, never as ``dip[plot]``.
+PLOT_HINT = 'pip install ".[plot]" from the dip source tree, or pip install matplotlib'
+
 TABLES = ("paper_table.md", "paper_table.csv", "feasibility.md")
 FIGURES = ("fig6_open_loop.png", "fig7_lqr_pid.png", "fig8_motors.png")
 
@@ -143,10 +147,6 @@ def outputs(rows: list[Row], plots: bool) -> dict[str, str | bytes]:
         files["fig6_open_loop.png"] = figures.fig6(
             {name: experiments.open_loop(m) for name, m in models.items()}
         )
-        files["fig7_lqr_pid.png"] = figures.fig7(
-            {name: experiments.lqr_pid(m)[0] for name, m in models.items()}
-        )
-        files["fig8_motors.png"] = figures.fig8(
-            {name: experiments.motor_runs(m) for name, m in models.items()}
-        )
+        files["fig7_lqr_pid.png"] = figures.fig7(experiments.fig7_runs())
+        files["fig8_motors.png"] = figures.fig8(experiments.fig8_runs())
     return files

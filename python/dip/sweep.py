@@ -48,9 +48,9 @@ Each task uses one thread unless ``threads`` says otherwise. With Dask::
                                                    # dask-jobqueue on SLURM/PBS, dask-kubernetes ...)
     res = dip.simulate_batch(..., executor=client.get_executor())
 
-Every worker needs the same version of dip installed (``pip install dip`` in the workers'
-environment); the task sends only the spec and a run range. Workers running the same dip
-version give a local run's numbers bit for bit (IEEE-754 arithmetic in a fixed order; if
+Every worker needs the same version of dip installed (``pip install .`` from this source tree
+in the workers' environment: ``dip`` on PyPI is an unrelated project); the task sends only
+the spec and a run range. Workers running the same dip version give a local run's numbers bit for bit (IEEE-754 arithmetic in a fixed order; if
 their CPU or C library differ from yours, check a few runs one by one). A
 ``concurrent.futures.ProcessPoolExecutor`` works the same way on one machine (any start
 method: the thread pools are rebuilt in a forked child).
@@ -62,7 +62,8 @@ the controller (LQR, LQR + PID, or LQR through motors) recovers and how fast;
 :func:`min_gear_ratio_map` and :func:`min_supply_map` find, per link mass, the smallest gear
 ratio or supply voltage with which the motors hold the arm (a scan then bisection, all masses
 in parallel). :func:`plot_region_of_attraction` and :func:`plot_holding_map` draw them
-(matplotlib: ``pip install "dip[plot]"``); ``dip sweep roa|gear|supply`` writes both.
+(matplotlib: ``pip install ".[plot]"`` from the source tree, or ``pip install matplotlib``);
+``dip sweep roa|gear|supply`` writes both.
 """
 
 from __future__ import annotations
@@ -338,7 +339,8 @@ class _Reporter:
             except ImportError:
                 if progress is True:
                     raise ImportError(
-                        'progress=True needs tqdm: pip install "dip[progress]" (or pip install tqdm)'
+                        "progress=True needs tqdm: pip install tqdm "
+                        '(or pip install ".[progress]" from the source tree)'
                     ) from None
                 tqdm = None
             if tqdm is not None and (progress is True or _stderr_is_tty()):
@@ -609,8 +611,8 @@ class RegionOfAttraction(_ValueEquality):
 
     ``recovered[i, j]``: the run completed and settled (``settle_time`` finite);
     ``fell[i, j]``: it passed the angle limit (or diverged). ``result`` is the whole
-    :class:`SweepResult` (batch shape ``(len(a1), len(a2))``). Equality and pickling as
-    :class:`SweepResult`.
+    :class:`SweepResult` (batch shape ``(len(a1), len(a2))``); ``model`` the links swept.
+    Equality and pickling as :class:`SweepResult`.
     """
 
     a1: np.ndarray
@@ -620,6 +622,7 @@ class RegionOfAttraction(_ValueEquality):
     settle_time: np.ndarray
     controller: str
     result: SweepResult
+    model: Model | None = None
 
     @property
     def fraction_recovered(self) -> float:
@@ -720,35 +723,45 @@ def region_of_attraction(
     if controller == "lqr+pid" and pid is None:
         pid = tuned_pid(model, K, q, r)
     dt = 1e-3 if dt is None else dt
-    res = simulate_batch(
-        model,
-        x0,
-        t_end,
-        dt,
-        K=K,
-        control_dt=control_dt,
-        u_max=u_max,
-        angle_limit=angle_limit,
-        input=input,
-        pid=pid,
-        motors=motors,
-        q=q,
-        r=r,
-        settle_tol=settle_tol,
-        threads=threads,
-        chunk_size=chunk_size,
-        progress=progress,
-        executor=executor,
-    )
-    return RegionOfAttraction(
-        a1=a1,
-        a2=a2,
-        recovered=res.done & (res.status == 0) & np.isfinite(res.settle_time),
-        fell=res.done & ((res.status == 1) | (res.status == 2)),
-        settle_time=res.settle_time,
-        controller=controller,
-        result=res,
-    )
+
+    def region(res: SweepResult) -> RegionOfAttraction:
+        return RegionOfAttraction(
+            a1=a1,
+            a2=a2,
+            recovered=res.done & (res.status == 0) & np.isfinite(res.settle_time),
+            fell=res.done & ((res.status == 1) | (res.status == 2)),
+            settle_time=res.settle_time,
+            controller=controller,
+            result=res,
+            model=model,
+        )
+
+    try:
+        res = simulate_batch(
+            model,
+            x0,
+            t_end,
+            dt,
+            K=K,
+            control_dt=control_dt,
+            u_max=u_max,
+            angle_limit=angle_limit,
+            input=input,
+            pid=pid,
+            motors=motors,
+            q=q,
+            r=r,
+            settle_tol=settle_tol,
+            threads=threads,
+            chunk_size=chunk_size,
+            progress=progress,
+            executor=executor,
+        )
+    except SweepInterrupted as e:
+        # Re-raised with the map of what finished, so callers (the CLI) find the same type
+        # in ``.result`` as a completed call returns.
+        raise SweepInterrupted(region(e.result), str(e)) from e
+    return region(res)
 
 
 @dataclass(eq=False, repr=False)
@@ -1026,36 +1039,97 @@ def _pyplot():
     try:
         import matplotlib.pyplot as plt
     except ImportError:
-        raise ImportError(
-            'plotting needs matplotlib: pip install "dip[plot]" (or pip install matplotlib)'
-        ) from None
+        from dip.reproduce import PLOT_HINT
+
+        raise ImportError(f"plotting needs matplotlib: {PLOT_HINT}") from None
     return plt
+
+
+def _cell_edges(centers: np.ndarray) -> np.ndarray:
+    """Cell boundaries around grid points: midpoints between neighbours, half a spacing
+    beyond the ends (what ``pcolormesh(shading="nearest")`` draws), so the colour cells and
+    the hatching share one set of edges."""
+    c = np.asarray(centers, dtype=float)
+    if c.size == 1:
+        half = 0.5 if c[0] == 0 else 0.5 * abs(c[0])
+        return np.array([c[0] - half, c[0] + half])
+    mid = 0.5 * (c[1:] + c[:-1])
+    return np.concatenate(([c[0] - (mid[0] - c[0])], mid, [c[-1] + (c[-1] - mid[-1])]))
+
+
+def _model_label(model: Model | None) -> str:
+    if model is None:
+        return "model not recorded"
+    # The repr leads with the constructor ("Model.paper", "Model.uniform_rods(m1=...)"),
+    # then the lumped coefficients, which say little in a title.
+    return repr(model).split(" [", 1)[0]
+
+
+def _limit_label(u_max: Any) -> str:
+    if u_max is None:
+        return "none"
+    u = np.atleast_1d(np.asarray(u_max, dtype=float))
+    if np.all(np.isinf(u)):
+        return "none"
+    if np.all(u == u[0]):
+        return f"{u[0]:g} N m"
+    return "[" + ", ".join(f"{v:g}" for v in u) + "] N m"
 
 
 def plot_region_of_attraction(roa: RegionOfAttraction, ax=None):
     """Heat map of the settle time over the initial angles; starts not recovered in grey,
-    starts that fell hatched. Returns the matplotlib Axes."""
+    starts that fell hatched (one hatched rectangle per run of fallen cells, on the cell
+    edges), runs not done (an interrupted sweep) white. The title names the model, the
+    controller, the torque limit and the run length. Returns the matplotlib Axes."""
+    from matplotlib.patches import Rectangle
+
     plt = _pyplot()
     if ax is None:
-        _, ax = plt.subplots(figsize=(6.4, 5.2))
-    data = np.ma.masked_where(~roa.recovered, roa.settle_time)
+        _, ax = plt.subplots(figsize=(6.4, 5.6), layout="constrained")
+    x_edges, y_edges = _cell_edges(roa.a2), _cell_edges(roa.a1)
+    done = np.asarray(roa.result.done)
     ax.set_facecolor("0.8")
-    mesh = ax.pcolormesh(roa.a2, roa.a1, data, shading="nearest", cmap="viridis")
-    if np.any(roa.fell):
-        ax.contourf(
-            roa.a2,
-            roa.a1,
-            roa.fell.astype(float),
-            levels=[0.5, 1.5],
-            colors="none",
-            hatches=["xx"],
-        )
+    data = np.ma.masked_where(~roa.recovered, roa.settle_time)
+    mesh = ax.pcolormesh(x_edges, y_edges, data, shading="flat", cmap="viridis")
+    if not done.all():
+        from matplotlib.colors import ListedColormap
+
+        not_run = np.ma.masked_where(done, np.ones(done.shape))
+        ax.pcolormesh(x_edges, y_edges, not_run, shading="flat", cmap=ListedColormap(["white"]))
+    # Row by row, each run of consecutive fallen cells becomes one rectangle on the cell
+    # edges (contour hatching interpolates between cell centres and misses the cells).
+    fell = np.asarray(roa.fell, dtype=bool)
+    for i in range(fell.shape[0]):
+        row = np.concatenate(([False], fell[i], [False]))
+        starts = np.nonzero(row[1:] & ~row[:-1])[0]
+        stops = np.nonzero(~row[1:] & row[:-1])[0]
+        for j0, j1 in zip(starts, stops):
+            ax.add_patch(
+                Rectangle(
+                    (x_edges[j0], y_edges[i]),
+                    x_edges[j1] - x_edges[j0],
+                    y_edges[i + 1] - y_edges[i],
+                    fill=False,
+                    hatch="xx",
+                    edgecolor="0.25",
+                    linewidth=0.0,
+                )
+            )
+    ax.set_xlim(x_edges[0], x_edges[-1])
+    ax.set_ylim(y_edges[0], y_edges[-1])
     ax.figure.colorbar(mesh, ax=ax, label="settle time, s")
     ax.set_xlabel("a2(0), rad")
     ax.set_ylabel("a1(0), rad")
+    spec = roa.result.spec
+    runs = f"{int(done.sum())} of {done.size} runs" if not done.all() else f"{done.size} runs"
+    # of the runs done: an interrupted map's unrun cells are no verdict
+    share = np.sum(roa.recovered) / max(int(done.sum()), 1)
     ax.set_title(
-        f"region of attraction, {roa.controller}: {100 * roa.fraction_recovered:.0f}% recovered"
-        "\n(grey: not recovered; hatched: fell)"
+        f"region of attraction: {_model_label(roa.model)}, {roa.controller}\n"
+        f"u_max {_limit_label(spec.get('u_max'))}, t_end {spec['t_end']:g} s, {runs}: "
+        f"{100 * share:.0f}% recovered\n"
+        "(grey: not recovered; hatched: fell" + ("; white: not run)" if not done.all() else ")"),
+        fontsize=9,
     )
     return ax
 
@@ -1065,7 +1139,7 @@ def plot_holding_map(hm: HoldingMap, ax=None):
     heat map over ``(m2, m1)`` for a grid. Returns the matplotlib Axes."""
     plt = _pyplot()
     if ax is None:
-        _, ax = plt.subplots(figsize=(6.4, 4.8))
+        _, ax = plt.subplots(figsize=(6.4, 4.8), layout="constrained")
     label = "smallest gear ratio" if hm.vary == "gear" else "smallest supply voltage, V"
     if hm.value.ndim <= 1:
         mass = np.atleast_1d(hm.m1)
@@ -1073,7 +1147,13 @@ def plot_holding_map(hm: HoldingMap, ax=None):
         ax.plot(mass, np.atleast_1d(hm.value), "o-")
         ax.set_xlabel("m1 = m2, kg" if same else "m1, kg")
         ax.set_ylabel(label)
-        ax.set_yscale("log")
+        if np.any(np.isfinite(hm.value)):
+            from matplotlib.ticker import FormatStrFormatter
+
+            ax.set_yscale("log")
+            # plain numbers (20, not 2 x 10^1) on a scale that spans a decade or two
+            ax.yaxis.set_major_formatter(FormatStrFormatter("%g"))
+            ax.yaxis.set_minor_formatter(FormatStrFormatter("%g"))
         ax.grid(True, which="both", alpha=0.3)
     elif hm.value.ndim == 2:
         mesh = ax.pcolormesh(hm.m2[0, :], hm.m1[:, 0], hm.value, shading="nearest")
@@ -1082,5 +1162,10 @@ def plot_holding_map(hm: HoldingMap, ax=None):
         ax.set_ylabel("m1, kg")
     else:
         raise _core.ShapeError(f"plot_holding_map draws 1-D or 2-D maps, not {hm.value.shape}")
-    ax.set_title(f"{label}: uniform rods l1 = {hm.l1} m, l2 = {hm.l2} m (grey/absent: none holds)")
+    missing = "gaps: nothing in the range holds" + (
+        "; some masses not done (interrupted)" if not np.all(hm.done) else ""
+    )
+    ax.set_title(
+        f"{label}\nuniform rods l1 = {hm.l1:g} m, l2 = {hm.l2:g} m ({missing})", fontsize=10
+    )
     return ax
