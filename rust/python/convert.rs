@@ -119,9 +119,15 @@ pub(crate) fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<u
     // the more than 32 dimensions that numpy 2 allows (the caller checks the shape). A
     // strided, misaligned or foreign-order array is copied to a fresh C-ordered one first.
     let readonly = arr.readonly();
-    let values: Vec<f64> = match readonly.as_slice() {
-        Ok(v) => v.to_vec(),
-        Err(_) => {
+    // as_slice is in memory order: an F-ordered array must be copied, not read.
+    let c_slice = if arr.is_c_contiguous() {
+        readonly.as_slice().ok()
+    } else {
+        None
+    };
+    let values: Vec<f64> = match c_slice {
+        Some(v) => v.to_vec(),
+        None => {
             let c = arr.call_method0("copy")?;
             let c = c.cast::<PyArrayDyn<f64>>().map_err(|_| {
                 InvalidParameterError::new_err(format!(
