@@ -54,9 +54,10 @@ pub type Result<T> = std::result::Result<T, Error>;
 impl Error {
     pub(crate) fn invalid(name: &str, value: impl fmt::Display, expected: &str) -> Self {
         let mut value = value.to_string();
-        // f64's Display writes 1e300 as 301 digits: show extreme numbers in exponent form.
-        if value.len() > 24 {
-            if let Ok(v) = value.parse::<f64>() {
+        // f64's Display writes 1e300 as 301 digits and 1e-16 as 0.0000000000000001: numbers
+        // outside Python's plain range (1e-4 <= |v| < 1e16) in exponent form, as Python would.
+        if let Ok(v) = value.parse::<f64>() {
+            if v != 0.0 && v.is_finite() && !(1e-4..1e16).contains(&v.abs()) {
                 value = format!("{v:e}");
             }
         }

@@ -169,7 +169,6 @@ def test_sweep_gear_tol_must_be_positive(tmp_path, tol):
     _usage_error(_run("sweep", "gear", "--tol", tol, cwd=tmp_path), "--tol")
 
 
-@pytest.mark.xfail(reason="needs the library to refuse a tol below float resolution (lead)")
 def test_sweep_gear_tol_below_float_resolution_ends(tmp_path):
     # One mass that the maxon holds (at a gear near 11), so the bisection runs.
     args = ("--points", "1", "--m-min", "0.5", "--t-end", "5", "--dt", "1e-4", "--tol", "1e-16")

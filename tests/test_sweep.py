@@ -546,3 +546,13 @@ def test_run_batch_refuses_a_read_only_out_before_writing_anything():
     with pytest.raises(dip.InvalidParameterError, match="no other key"):
         dip.run_batch(spec, out=out)
     assert not out["cost"].any()
+
+
+def test_a_search_tolerance_below_the_float_spacing_is_refused_not_looped_on():
+    arm = dip.Model.uniform_rods()
+    mot = dip.Motor.maxon_re25_gp32a()
+    with pytest.raises(dip.InvalidParameterError, match=r"^invalid tol = 1e-16"):
+        dip.min_gear_ratio(arm, mot, tol=1e-16, t_end=0.1, dt=1e-4)
+    for search in (dip.min_gear_ratio_map, dip.min_supply_map):
+        with pytest.raises(dip.InvalidParameterError, match=r"^invalid tol = 1e-16"):
+            search(0.5, tol=1e-16, t_end=0.1, dt=1e-4)

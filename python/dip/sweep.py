@@ -828,8 +828,13 @@ def _min_holding(
         raise InvalidParameterError(
             f"invalid range = [{lo}, {hi}]: expected 0 < lo < hi, both finite"
         )
-    if not (np.isfinite(tol) and tol > 0):
-        raise InvalidParameterError(f"invalid tol = {tol}: expected a finite number > 0")
+    # feasibility::check_search_tol's rule (this search moves into Rust with issue 10).
+    eps = float(np.finfo(float).eps)
+    if not (np.isfinite(tol) and tol >= eps):
+        raise InvalidParameterError(
+            f"invalid tol = {tol}: expected a finite relative tolerance >= {eps:e} "
+            "(the spacing of floats)"
+        )
     m1 = np.asarray(m1, dtype=float)
     m2 = m1 if m2 is None else np.asarray(m2, dtype=float)
     try:
@@ -911,6 +916,12 @@ def _min_holding(
             if open_.size == 0:
                 break
             mid = np.sqrt(lower[open_] * upper[open_])
+            # Adjacent floats: nothing lies between the bounds.
+            stuck = (mid <= lower[open_]) | (mid >= upper[open_])
+            done[open_[stuck]] = True
+            open_, mid = open_[~stuck], mid[~stuck]
+            if open_.size == 0:
+                break
             held = holds(open_, mid)
             upper[open_[held]] = mid[held]
             lower[open_[~held]] = mid[~held]
