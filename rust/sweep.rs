@@ -42,7 +42,7 @@ use crate::lockstep::{run_group, Isa, LaneRun, Schedule};
 use crate::lqr::lqr;
 use crate::model::{InputKind, Model, State, Vec2};
 use crate::motor::Motor;
-use crate::sim::{time_grid, Run, SimConfig, Status};
+use crate::sim::{log_samples, time_grid, Run, SimConfig, Status};
 use nalgebra::{DMatrix, DVector, Matrix2x4, SVector};
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -58,6 +58,10 @@ pub const DEFAULT_R: [f64; 2] = [1.0, 1.0];
 
 /// Plant steps between two looks at the stop flag inside a run.
 pub(crate) const STOP_CHECK_STEPS: usize = 4096;
+
+/// Runs set up at a time by [`Batch::run_range`]: enough to keep every thread and lane busy,
+/// few enough that their plans take a few MB.
+const PLAN_BLOCK: usize = 4096;
 
 /// One argument's values over a batch shape, in C order (`values.len()` is the product of
 /// `shape`; an empty shape is one value for every run).
@@ -515,6 +519,9 @@ impl Batch {
         // The time grid is checked here for every run, so that a batch, even an empty one,
         // refuses exactly what its runs one by one would.
         let (n_steps, _) = time_grid(base.t_end, base.dt, base.control_dt)?;
+        if let Some(l) = spec.log_every {
+            log_samples(n_steps, l)?;
+        }
         if let Some(c) = &spec.control_dt {
             for (i, &v) in c.values.iter().enumerate() {
                 time_grid(base.t_end, base.dt, Some(v)).map_err(|e| match e {
@@ -731,9 +738,10 @@ impl Batch {
     }
 
     /// Runs `runs` (a range of flat run indices) on `threads` threads (`None`: one per core),
-    /// in a pool kept for the next call (see [`thread_pool`]). Every run is set up and validated first, so a bad run is reported
-    /// (the first one, in run order) before anything runs. Setting `stop` abandons the runs
-    /// still going: their entries are `None`; the others are complete.
+    /// in a pool kept for the next call (see [`thread_pool`]). Runs are set up and validated a
+    /// block of 4,096 at a time, each block before any of its runs starts; a bad run is reported
+    /// (the first one, in run order) and no outcome is returned. Setting `stop` abandons the
+    /// runs still going: their entries are `None`; the others are complete.
     pub fn run_range(
         &self,
         runs: Range<usize>,
@@ -758,24 +766,31 @@ impl Batch {
             } else {
                 HashMap::new()
             };
-            let plans: Vec<std::result::Result<Plan, RunError>> = runs
-                .clone()
-                .into_par_iter()
-                .map(|run| self.plan(run, &designs))
-                .collect();
-            let plans = plans
-                .into_iter()
-                .collect::<std::result::Result<Vec<_>, _>>()?;
-            let work = self.work_items(plans);
-            let done: Vec<Vec<Option<Outcome>>> = work
-                .into_par_iter()
-                .with_max_len(1)
-                .map(|w| match w {
-                    Work::One(p) => vec![self.execute(*p, stop)],
-                    Work::Group(isa, ps) => self.execute_group(isa, &ps, stop),
-                })
-                .collect();
-            Ok(done.into_iter().flatten().collect())
+            // Set up and run in blocks: a run's plan (its simulator, a few kB) lives only
+            // while its block runs, so memory in flight is bounded by the block, not by the
+            // range (1e7 one-step runs needed 34 GiB of plans at once).
+            let mut outcomes = Vec::with_capacity(runs.len());
+            for start in runs.clone().step_by(PLAN_BLOCK) {
+                let block = start..(start + PLAN_BLOCK).min(runs.end);
+                let plans: Vec<std::result::Result<Plan, RunError>> = block
+                    .into_par_iter()
+                    .map(|run| self.plan(run, &designs))
+                    .collect();
+                let plans = plans
+                    .into_iter()
+                    .collect::<std::result::Result<Vec<_>, _>>()?;
+                let work = self.work_items(plans);
+                let done: Vec<Vec<Option<Outcome>>> = work
+                    .into_par_iter()
+                    .with_max_len(1)
+                    .map(|w| match w {
+                        Work::One(p) => vec![self.execute(*p, stop)],
+                        Work::Group(isa, ps) => self.execute_group(isa, &ps, stop),
+                    })
+                    .collect();
+                outcomes.extend(done.into_iter().flatten());
+            }
+            Ok(outcomes)
         };
         // Our own pool even for "all cores" (not rayon's global one): it is rebuilt in a
         // forked child, the global pool would hang there.
@@ -980,11 +995,14 @@ pub fn model_from_params(p: &[f64; 8]) -> Result<Model> {
     Ok(m)
 }
 
-/// A rayon pool of `threads` threads, built once per size and process and kept.
+/// A rayon pool of `threads` threads, kept for the next call of the same size.
 ///
-/// Keyed by process too: a child made by `fork` (a `ProcessPoolExecutor` worker on Linux)
-/// inherits the parent's pools without their threads, so it builds its own (and leaks, never
-/// drops, the inherited ones: their threads do not exist to be joined).
+/// One pool is kept, the last size asked for: a new size replaces it, and the old pool's
+/// threads end once the calls still using it return (a pool per size ever asked for kept
+/// 2,000 threads after `threads=2000`). Keyed by process too: a child made by `fork` (a
+/// `ProcessPoolExecutor` worker on Linux) inherits the parent's pool without its threads, so
+/// it builds its own (and leaks, never drops, the inherited one: its threads do not exist to
+/// be joined).
 pub fn thread_pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
     if threads == 0 {
         return Err(Error::invalid(
@@ -993,19 +1011,21 @@ pub fn thread_pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
             "an integer >= 1 (or None for all cores)",
         ));
     }
-    type Pools = (u32, HashMap<usize, Arc<rayon::ThreadPool>>);
-    static POOLS: OnceLock<Mutex<Pools>> = OnceLock::new();
-    let mut pools = POOLS
-        .get_or_init(|| Mutex::new((std::process::id(), HashMap::new())))
+    type Kept = (u32, Option<(usize, Arc<rayon::ThreadPool>)>);
+    static POOL: OnceLock<Mutex<Kept>> = OnceLock::new();
+    let mut kept = POOL
+        .get_or_init(|| Mutex::new((std::process::id(), None)))
         .lock()
         .unwrap_or_else(|e| e.into_inner());
     let pid = std::process::id();
-    if pools.0 != pid {
-        std::mem::forget(std::mem::take(&mut pools.1));
-        pools.0 = pid;
+    if kept.0 != pid {
+        std::mem::forget(kept.1.take());
+        kept.0 = pid;
     }
-    if let Some(p) = pools.1.get(&threads) {
-        return Ok(Arc::clone(p));
+    if let Some((n, p)) = &kept.1 {
+        if *n == threads {
+            return Ok(Arc::clone(p));
+        }
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -1013,7 +1033,7 @@ pub fn thread_pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
         .build()
         .map_err(|e| Error::invalid("threads", threads, &format!("a pool that starts ({e})")))?;
     let pool = Arc::new(pool);
-    pools.1.insert(threads, Arc::clone(&pool));
+    kept.1 = Some((threads, Arc::clone(&pool)));
     Ok(pool)
 }
 

@@ -556,3 +556,22 @@ def test_a_search_tolerance_below_the_float_spacing_is_refused_not_looped_on():
     for search in (dip.min_gear_ratio_map, dip.min_supply_map):
         with pytest.raises(dip.InvalidParameterError, match=r"^invalid tol = 1e-16"):
             search(0.5, tol=1e-16, t_end=0.1, dt=1e-4)
+
+
+def _threads_now() -> int:
+    with open("/proc/self/status") as f:
+        return next(int(line.split()[1]) for line in f if line.startswith("Threads:"))
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/status"), reason="counts threads in /proc")
+def test_a_thread_pool_is_not_kept_for_every_size_asked_for():
+    m = dip.Model.paper()
+    dip.simulate_batch(m, np.zeros((2, 4)), 0.01, 1e-3, threads=1)
+    before = _threads_now()
+    for n in range(2, 41):
+        dip.simulate_batch(m, np.zeros((n, 4)), 0.01, 1e-3, threads=n)
+    # A pool per size would keep 2 + 3 + ... + 40 = 819 threads; one pool keeps at most 40.
+    deadline = time.monotonic() + 10
+    while _threads_now() > before + 45 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert _threads_now() <= before + 45

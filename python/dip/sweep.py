@@ -278,19 +278,42 @@ class SweepResult(_ValueEquality):
         )
 
 
-def _allocate(spec: dict) -> dict[str, np.ndarray]:
-    """Flat ``(runs, ...)`` output arrays, filled with 'not run' values."""
+def _layout(spec: dict) -> dict[str, tuple[tuple[int, ...], Any, Any]]:
+    """Every output array of a batch: its shape, dtype and 'not run' fill value."""
     runs = spec["runs"]
-    out = {
-        k: np.full((runs, *core), fill, dtype=dtype)
-        for k, (core, dtype, fill) in _SUMMARIES.items()
-    }
+    out = {k: ((runs, *core), dtype, fill) for k, (core, dtype, fill) in _SUMMARIES.items()}
     if spec["log_every"] is not None:
         n = spec["samples"]
         for k, (core, dtype, fill) in _LOGS.items():
-            out[k] = np.full((runs, n, *core), fill, dtype=dtype)
-        out["n_samples"] = np.zeros(runs, dtype=np.int64)
-    out["done"] = np.zeros(runs, dtype=bool)
+            out[k] = ((runs, n, *core), dtype, fill)
+        out["n_samples"] = ((runs,), np.int64, 0)
+    out["done"] = ((runs,), np.bool_, False)
+    return out
+
+
+def _nbytes(shape: tuple[int, ...], dtype: Any) -> int:
+    return math.prod(shape) * np.dtype(dtype).itemsize
+
+
+def _allocate(spec: dict) -> dict[str, np.ndarray]:
+    """Flat ``(runs, ...)`` output arrays, filled with 'not run' values.
+
+    Every array is reserved before any is filled, so a result that does not fit in memory is
+    refused at once, with its size, instead of after gigabytes were written.
+    """
+    layout = _layout(spec)
+    try:
+        out = {k: np.empty(shape, dtype=dtype) for k, (shape, dtype, _) in layout.items()}
+    except MemoryError:
+        total = sum(_nbytes(shape, dtype) for shape, dtype, _ in layout.values())
+        logs = sum(_nbytes(layout[k][0], layout[k][1]) for k in _LOGS if k in layout)
+        raise InvalidParameterError(
+            f"invalid log_every = {spec['log_every']}: the batch's result needs "
+            f"{total / 2**30:.2f} GiB ({logs / 2**30:.2f} GiB of it logs) and that much memory "
+            "could not be had; raise log_every, log fewer runs, or shorten t_end"
+        ) from None
+    for k, (_, _, fill) in layout.items():
+        out[k].fill(fill)
     return out
 
 
@@ -375,16 +398,30 @@ def _stderr_is_tty() -> bool:
         return False
 
 
+#: Memory a local chunk may hold in flight beyond its share of the result: the Rust runs' own
+#: logs and the chunk's columns before they are copied into place.
+_CHUNK_BYTES = 256 * 2**20
+#: Runs per local chunk at most: each run in flight costs a few hundred bytes of summaries.
+_CHUNK_RUNS = 65536
+
+
 def _chunk_size(spec: dict, threads: int | None, executor: Executor | None) -> int:
     """Runs per chunk: about 0.3 s of work for the local pool (prompt progress and Ctrl-C),
     about 2 s per task for an executor (its overhead amortized), at least 16 tasks when
-    there are enough runs."""
+    there are enough runs; and never so many that a chunk's logs in flight pass
+    ``_CHUNK_BYTES`` (or its runs ``_CHUNK_RUNS``), so that memory is bounded by the result."""
     runs, steps = spec["runs"], max(int(spec["n_steps"]), 1)
     if executor is None:
         n = threads or os.cpu_count() or 1
         size = max(4 * n, math.ceil(3e6 * n / steps))
+        size = min(size, _CHUNK_RUNS)
     else:
         size = min(math.ceil(2e7 / steps), math.ceil(runs / 16))
+    if spec["log_every"] is not None:
+        # A run's log in Rust (t, x, u, torque: 9 values a sample) and in its chunk's columns
+        # (t, x, u: 7) before it reaches the result.
+        per_run = 16 * 8 * int(spec["samples"])
+        size = min(size, _CHUNK_BYTES // per_run)
     return max(1, min(size, runs))
 
 
