@@ -54,6 +54,7 @@ print("ran")
 def _under_3_gib(call: str) -> subprocess.CompletedProcess:
     return subprocess.run(
         [sys.executable, "-c", LIMITED.format(call=call)],
+        check=False,
         capture_output=True,
         text=True,
         timeout=300,
