@@ -21,3 +21,17 @@ def test_readme_python_blocks_run():
     traj = namespace["traj"]
     assert traj.status == "completed"
     assert abs(traj.voltage).max() <= namespace["mot"].v_max
+
+
+def test_ci_runs_the_readmes_test_command_with_its_pins():
+    """`.ci/run` runs the README's test command word for word, and that command installs the
+    pinned test dependencies (so CI and a contributor test the same versions)."""
+    lines = README.read_text().splitlines()
+    command = next(ln for ln in lines if ln.startswith('python3 -m pip install ".[test]"'))
+    assert "-c tests/constraints.txt" in command
+    ci = (README.parent / ".ci" / "run").read_text().splitlines()
+    assert command in ci
+    pins = (README.parent / "tests" / "constraints.txt").read_text().splitlines()
+    pinned = {ln.split("==")[0].lower() for ln in pins if "==" in ln}
+    for extra in ("pytest", "control", "scipy", "sympy", "matplotlib", "hypothesis", "numpy"):
+        assert extra in pinned, extra
