@@ -33,7 +33,9 @@ pub mod model;
 pub mod motor;
 pub mod pid;
 pub mod plant;
+pub mod pool;
 pub mod sim;
+pub mod summary;
 pub mod sweep;
 pub mod tune;
 

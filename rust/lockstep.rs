@@ -22,8 +22,8 @@ use crate::fastmath::sin_cos_lanes;
 use crate::lanes::{Lanes, Real};
 use crate::model::{accel, InputKind, Lumped, Model, State, Vec2};
 use crate::pid::{Pid, PidState};
-use crate::sim::{unless_non_finite, Status};
-use crate::sweep::{cost_term, sq_norm, Log, Outcome};
+use crate::sim::{unless_non_finite, Status, STEPS_PER_POLL};
+use crate::summary::{cost_term, sq_norm, Log, Outcome};
 use nalgebra::Matrix2x4;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -425,7 +425,7 @@ impl<const L: usize> Group<L> {
             return self.out;
         }
         while step < s.n_steps {
-            if step % crate::sweep::STOP_CHECK_STEPS == 0 && stop.load(Ordering::Relaxed) {
+            if step % STEPS_PER_POLL == 0 && stop.load(Ordering::Relaxed) {
                 return self.out;
             }
             if step == next_control {

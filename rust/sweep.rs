@@ -21,43 +21,32 @@
 //! runs it.
 //!
 //! # Summaries
-//! Over the samples at every plant step `k = 0..=steps` (what `simulate` logs with
-//! `log_every = 1`), with `e = x - x_ref` and `v = u - u_ref`:
-//! - `peak_angle[j] = max |a_j|`, `peak_torque[j] = max |t_j|` (physical joint torques);
-//!   with motors `peak_voltage[j]`, `peak_current[j]` (NaN without);
-//! - `settle_time = k* dt` for the first `k*` after which every sample has
-//!   `e0² + e1² + e2² + e3² < settle_tol²`; NaN if the run did not complete or its last
-//!   sample is outside;
-//! - `cost = dt Σ_{k < steps} (Σ_i q_i e_i² + Σ_j r_j v_j²)`: the LQR cost with the held
-//!   input over each step (left rectangle rule), summed in step order.
+//! Each run is summarised while it runs ([`crate::summary`]).
 //!
 //! Memory is what was asked for: the summaries are a few numbers per run, accumulated while
 //! it runs; a decimated log (`log_every`) is kept only when asked.
 
 use crate::control::Controller;
 use crate::error::{Error, Result};
-use crate::lanes::Real;
 use crate::linearize::linearize;
 use crate::lockstep::{run_group, Isa, LaneRun, Schedule};
 use crate::lqr::lqr;
-use crate::model::{InputKind, Model, State, Vec2};
+use crate::model::{InputKind, Model, State};
 use crate::motor::Motor;
-use crate::sim::{log_samples, time_grid, Run, SimConfig, Status};
-use nalgebra::{DMatrix, DVector, Matrix2x4, SVector};
+use crate::pool::thread_pool;
+use crate::sim::{log_samples, time_grid, Run, SimConfig, Status, STEPS_PER_POLL};
+use crate::summary::{Log, Outcome, Summaries};
+use nalgebra::{DMatrix, DVector, Matrix2x4};
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::fmt;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex, OnceLock};
 
 /// Default LQR weights `diag(Q)`, `diag(R)`: the paper's `Q = diag(1, 0, 1, 0)`, `R = I`.
 pub const DEFAULT_Q: [f64; 4] = [1.0, 0.0, 1.0, 0.0];
 /// See [`DEFAULT_Q`].
 pub const DEFAULT_R: [f64; 2] = [1.0, 1.0];
-
-/// Plant steps between two looks at the stop flag inside a run.
-pub(crate) const STOP_CHECK_STEPS: usize = 4096;
 
 /// Runs set up at a time by [`Batch::run_range`]: enough to keep every thread and lane busy,
 /// few enough that their plans take a few MB.
@@ -318,50 +307,6 @@ impl fmt::Display for RunError {
 }
 
 impl std::error::Error for RunError {}
-
-/// A decimated log: row-major `t (n,)`, `x (n, 4)`, `u (n, 2)` as in [`crate::sim::Trajectory`].
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Log {
-    pub t: Vec<f64>,
-    pub x: Vec<f64>,
-    pub u: Vec<f64>,
-}
-
-/// The summary of one finished run.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Outcome {
-    pub status: Status,
-    /// Plant steps taken (`t_final = steps dt`).
-    pub steps: usize,
-    /// The mechanical state where the run ended (the last finite one).
-    pub x_final: State,
-    pub settle_time: f64,
-    pub peak_angle: [f64; 2],
-    pub peak_torque: [f64; 2],
-    pub peak_voltage: [f64; 2],
-    pub peak_current: [f64; 2],
-    pub cost: f64,
-    /// The gain the run used.
-    pub k: Matrix2x4<f64>,
-    pub log: Option<Log>,
-}
-
-impl Outcome {
-    /// `0` completed, `1` non-finite, `2` angle limit, `3` interrupted.
-    pub fn status_code(&self) -> i8 {
-        status_code(&self.status)
-    }
-}
-
-/// `0` completed, `1` non-finite, `2` angle limit, `3` interrupted.
-pub fn status_code(status: &Status) -> i8 {
-    match status {
-        Status::Completed => 0,
-        Status::NonFinite { .. } => 1,
-        Status::AngleLimit { .. } => 2,
-        Status::Interrupted { .. } => 3,
-    }
-}
 
 /// A validated batch, ready to run any range of its runs.
 #[derive(Debug, Clone)]
@@ -873,15 +818,15 @@ impl Batch {
     /// before it ended.
     fn execute(&self, p: Plan, stop: &AtomicBool) -> Option<Outcome> {
         let c = p.controller();
-        let mut obs = Observer::new(c.x_ref, c.u_ref, p.q, p.r, self.spec.settle_tol);
+        let mut obs = Summaries::new(c.x_ref, c.u_ref, p.q, p.r, self.spec.settle_tol);
         let mut sim = p.sim;
         loop {
             if stop.load(Ordering::Relaxed) {
                 return None;
             }
             let done = match &mut sim {
-                Run::Rigid(s) => s.advance_observed(STOP_CHECK_STEPS, &mut obs),
-                Run::Motors(s) => s.advance_observed(STOP_CHECK_STEPS, &mut obs),
+                Run::Rigid(s) => s.advance_observed(STEPS_PER_POLL, &mut obs),
+                Run::Motors(s) => s.advance_observed(STEPS_PER_POLL, &mut obs),
             };
             if done {
                 break;
@@ -995,143 +940,10 @@ pub fn model_from_params(p: &[f64; 8]) -> Result<Model> {
     Ok(m)
 }
 
-/// A rayon pool of `threads` threads, kept for the next call of the same size.
-///
-/// One pool is kept, the last size asked for: a new size replaces it, and the old pool's
-/// threads end once the calls still using it return (a pool per size ever asked for kept
-/// 2,000 threads after `threads=2000`). Keyed by process too: a child made by `fork` (a
-/// `ProcessPoolExecutor` worker on Linux) inherits the parent's pool without its threads, so
-/// it builds its own (and leaks, never drops, the inherited one: its threads do not exist to
-/// be joined).
-pub fn thread_pool(threads: usize) -> Result<Arc<rayon::ThreadPool>> {
-    if threads == 0 {
-        return Err(Error::invalid(
-            "threads",
-            0,
-            "an integer >= 1 (or None for all cores)",
-        ));
-    }
-    type Kept = (u32, Option<(usize, Arc<rayon::ThreadPool>)>);
-    static POOL: OnceLock<Mutex<Kept>> = OnceLock::new();
-    let mut kept = POOL
-        .get_or_init(|| Mutex::new((std::process::id(), None)))
-        .lock()
-        .unwrap_or_else(|e| e.into_inner());
-    let pid = std::process::id();
-    if kept.0 != pid {
-        std::mem::forget(kept.1.take());
-        kept.0 = pid;
-    }
-    if let Some((n, p)) = &kept.1 {
-        if *n == threads {
-            return Ok(Arc::clone(p));
-        }
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .thread_name(|i| format!("dip-sweep-{i}"))
-        .build()
-        .map_err(|e| Error::invalid("threads", threads, &format!("a pool that starts ({e})")))?;
-    let pool = Arc::new(pool);
-    kept.1 = Some((threads, Arc::clone(&pool)));
-    Ok(pool)
-}
-
-/// `|e|²`, summed in index order (one formula for single runs and lanes).
-#[inline(always)]
-pub(crate) fn sq_norm<T: Real>(e: &[T; 4]) -> T {
-    e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3]
-}
-
-/// The cost term `Σ q_i e_i² + Σ r_j v_j²` of a sample, in index order.
-#[inline(always)]
-pub(crate) fn cost_term<T: Real>(q: &[T; 4], r: &[T; 2], e: &[T; 4], v: &[T; 2]) -> T {
-    q[0] * e[0] * e[0]
-        + q[1] * e[1] * e[1]
-        + q[2] * e[2] * e[2]
-        + q[3] * e[3] * e[3]
-        + r[0] * v[0] * v[0]
-        + r[1] * v[1] * v[1]
-}
-
-/// Summaries accumulated over the samples of one run.
-struct Observer {
-    x_ref: State,
-    u_ref: Vec2,
-    q: [f64; 4],
-    r: [f64; 2],
-    tol2: f64,
-    peak_angle: [f64; 2],
-    peak_torque: [f64; 2],
-    peak_voltage: [f64; 2],
-    peak_current: [f64; 2],
-    /// `Σ` of the cost terms of the completed steps (times `dt` at the end).
-    cost: f64,
-    /// The cost term of the latest sample, counted once its step is taken.
-    term: f64,
-    /// The last sample outside the settling ball.
-    last_outside: Option<usize>,
-    /// Whether the latest sample is inside it.
-    inside: bool,
-}
-
-impl Observer {
-    fn new(x_ref: State, u_ref: Vec2, q: [f64; 4], r: [f64; 2], tol: f64) -> Self {
-        Observer {
-            x_ref,
-            u_ref,
-            q,
-            r,
-            tol2: tol * tol,
-            peak_angle: [0.0; 2],
-            peak_torque: [0.0; 2],
-            peak_voltage: [f64::NAN; 2],
-            peak_current: [f64::NAN; 2],
-            cost: 0.0,
-            term: 0.0,
-            last_outside: None,
-            inside: false,
-        }
-    }
-}
-
-impl<const N: usize> crate::sim::Observer<N> for Observer {
-    #[inline(always)]
-    fn sample(&mut self, step: usize, x: &SVector<f64, N>, u: &Vec2, cmd: &Vec2, tau: &Vec2) {
-        self.peak_angle[0] = self.peak_angle[0].max(x[0].abs());
-        self.peak_angle[1] = self.peak_angle[1].max(x[2].abs());
-        self.peak_torque[0] = self.peak_torque[0].max(tau[0].abs());
-        self.peak_torque[1] = self.peak_torque[1].max(tau[1].abs());
-        if N == 6 {
-            // NaN.max(v) is v: the first sample replaces the NaN start.
-            self.peak_voltage[0] = self.peak_voltage[0].max(cmd[0].abs());
-            self.peak_voltage[1] = self.peak_voltage[1].max(cmd[1].abs());
-            self.peak_current[0] = self.peak_current[0].max(x[4].abs());
-            self.peak_current[1] = self.peak_current[1].max(x[5].abs());
-        }
-        let e = [
-            x[0] - self.x_ref[0],
-            x[1] - self.x_ref[1],
-            x[2] - self.x_ref[2],
-            x[3] - self.x_ref[3],
-        ];
-        self.inside = sq_norm(&e) < self.tol2;
-        if !self.inside {
-            self.last_outside = Some(step);
-        }
-        let v = [u[0] - self.u_ref[0], u[1] - self.u_ref[1]];
-        self.term = cost_term(&self.q, &self.r, &e, &v);
-    }
-
-    #[inline(always)]
-    fn stepped(&mut self) {
-        self.cost += self.term;
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::Vec2;
     use crate::pid::Pid;
     use crate::sim::simulate;
 

@@ -19,9 +19,9 @@ use crate::model::{InputKind, Model, State, Vec2};
 use crate::motor::Motor;
 use crate::pid::Pid;
 use crate::sim::SimConfig;
+use crate::summary::Outcome;
 use crate::sweep::{
-    model_from_params, model_params, shape_text, Batch, BatchSpec, Links, Outcome, RunError, Simd,
-    Swept,
+    model_from_params, model_params, shape_text, Batch, BatchSpec, Links, RunError, Simd, Swept,
 };
 use nalgebra::Matrix2x4;
 use numpy::{
