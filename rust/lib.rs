@@ -33,6 +33,7 @@ pub mod model;
 pub mod motor;
 pub mod pid;
 pub mod plant;
+mod schur;
 pub mod sim;
 pub mod sweep;
 pub mod tune;

@@ -2,7 +2,8 @@
 //! observability and the transfer-function matrix, for any size.
 
 use crate::error::{check_finite_matrix, Error, Result};
-use nalgebra::{Complex, DMatrix, Schur};
+use crate::schur::real_schur;
+use nalgebra::{Complex, DMatrix};
 
 /// A continuous-time linear model. Build with [`LinearModel::new`], which checks shapes.
 #[derive(Debug, Clone, PartialEq)]
@@ -113,12 +114,15 @@ pub(crate) fn balance(m: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
 }
 
 /// Eigenvalues of a square matrix sorted by (real, imaginary) part, so results compare run
-/// to run; `None` if the QR iteration fails or gives non-finite values.
+/// to run; `None` if the matrix has a non-finite entry, or in the (never observed) case
+/// that the QR iteration exhausts its bound.
 ///
 /// The matrix is balanced first (`balance`), as LAPACK's `dgeev` and so numpy's `eigvals`
-/// do: a linearization with coefficients many decades apart otherwise stalls nalgebra's
-/// QR iteration (its deflation test compares subdiagonal entries with `eps` times a norm
-/// that the largest entries dominate).
+/// do: the QR iteration's deflation test compares subdiagonal entries with `eps` times
+/// their neighbours, and coefficients many decades apart would otherwise cost digits.
+/// The iteration itself is this crate's own Francis double-shift QR ([`crate::schur`]):
+/// nalgebra's `Schur` stalled on pendulum Jacobians off upright (one real, one imaginary
+/// pair), and the simulator's step guard then had no eigenvalues to work with.
 pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     let n = m.nrows();
     if n == 0 {
@@ -129,8 +133,8 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     }
     let (mut m, _) = balance(m);
     // Like dgeev: bring the entries to unit size by a power of two before the iteration,
-    // whose norms and shifts square them (a motor's 1e258 s^-1 pole overflowed there), and
-    // scale the eigenvalues back after; they overflow only if the true ones do.
+    // whose shifts square them (a motor's 1e258 s^-1 pole overflowed there), and scale the
+    // eigenvalues back after; they overflow only if the true ones do.
     let amax = m.amax();
     let unit = if amax == 0.0 || (1e-150..=1e150).contains(&amax) {
         1.0
@@ -140,29 +144,8 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     if unit != 1.0 {
         m /= unit;
     }
-    let m = &m;
-    // A bounded iteration count: nalgebra's own `complex_eigenvalues()` on a matrix has none.
-    // Its deflation test at eps = machine epsilon can stall on matrices whose eigenvalues
-    // come in +- pairs (an undamped pendulum's); a few ulps more converge.
-    let schur = Schur::try_new(m.clone(), f64::EPSILON, 1000 + 100 * n).or_else(|| {
-        // nalgebra's shifted QR can cycle on structured matrices (an undamped pendulum's
-        // Jacobian off upright: one real and one imaginary pair). The same eigenvalues of a
-        // rotated copy Q' M Q, with Q orthogonal from a fixed scrambled matrix, converge.
-        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
-        let scramble = DMatrix::from_fn(n, n, |_, _| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        });
-        let q = scramble.qr().q();
-        Schur::try_new(q.transpose() * m * &q, f64::EPSILON, 1000 + 100 * n)
-    })?;
-    let mut e: Vec<_> = schur
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| z * unit)
-        .collect();
+    let schur = real_schur(&m, false)?;
+    let mut e: Vec<_> = schur.eigenvalues().iter().map(|z| z * unit).collect();
     if e.iter().any(|z| !z.re.is_finite() || !z.im.is_finite()) {
         return None;
     }
@@ -417,6 +400,103 @@ mod tests {
                     "{e:?} {lam}"
                 );
             }
+        }
+    }
+
+    /// Every eigenvalue in `want` has a distinct match in `got` within `tol`.
+    fn assert_spectrum(got: &[Complex<f64>], want: &[Complex<f64>], tol: f64) {
+        assert_eq!(got.len(), want.len());
+        let mut used = vec![false; got.len()];
+        for w in want {
+            let best = (0..got.len())
+                .filter(|&i| !used[i])
+                .min_by(|&i, &j| (got[i] - w).norm().total_cmp(&(got[j] - w).norm()))
+                .unwrap();
+            assert!((got[best] - w).norm() <= tol, "{w} not in {got:?}");
+            used[best] = true;
+        }
+    }
+
+    #[test]
+    fn eigenvalues_of_known_spectra_under_rotation_and_scaling() {
+        // Q D Q' with D block diagonal of known eigenvalues and Q a random rotation, then
+        // S^-1 (Q D Q') S with S spanning twelve decades: +- pairs (a frictionless
+        // pendulum's), imaginary pairs, repeated eigenvalues, zeros, complex pairs.
+        let mut rng = crate::schur::tests::Rng(42);
+        let spectra: [&[(f64, f64)]; 5] = [
+            &[(3.04, 0.0), (-3.04, 0.0), (0.0, 4.05), (0.0, -4.05)],
+            &[
+                (2.0, 0.0),
+                (2.0, 0.0),
+                (2.0, 0.0),
+                (-1.0, 0.5),
+                (-1.0, -0.5),
+                (0.0, 0.0),
+            ],
+            &[(0.0, 1.0), (0.0, -1.0), (0.0, 1.0), (0.0, -1.0)],
+            &[
+                (1e-3, 0.0),
+                (-1e3, 0.0),
+                (5.0, 7.0),
+                (5.0, -7.0),
+                (0.0, 0.0),
+                (-2.0, 0.0),
+            ],
+            &[(0.0, 0.0), (0.0, 0.0), (0.0, 0.0)],
+        ];
+        for spectrum in spectra {
+            let n = spectrum.len();
+            let mut d = DMatrix::<f64>::zeros(n, n);
+            let mut i = 0;
+            while i < n {
+                let (re, im) = spectrum[i];
+                if im == 0.0 {
+                    d[(i, i)] = re;
+                    i += 1;
+                } else {
+                    // [[re, im * k], [-im / k, re]] has eigenvalues re +- i im for any k.
+                    d[(i, i)] = re;
+                    d[(i + 1, i + 1)] = re;
+                    d[(i, i + 1)] = im * 2.0;
+                    d[(i + 1, i)] = -im / 2.0;
+                    i += 2;
+                }
+            }
+            let want: Vec<_> = spectrum
+                .iter()
+                .map(|&(re, im)| Complex::new(re, im))
+                .collect();
+            let size = want.iter().map(|z| z.norm()).fold(1.0, f64::max);
+            for trial in 0..20 {
+                let q = rng.matrix(n, n).qr().q();
+                let mut m = &q * &d * q.transpose();
+                if trial % 2 == 1 {
+                    let scale: Vec<f64> = (0..n)
+                        .map(|i| 10f64.powi(12 * i as i32 / n as i32 - 6))
+                        .collect();
+                    m = DMatrix::from_fn(n, n, |i, j| m[(i, j)] * scale[j] / scale[i]);
+                }
+                let got = eigenvalues(&m).expect("eigenvalues");
+                // Repeated eigenvalues of a normal matrix stay well conditioned; the
+                // scaled copies are still similar to it.
+                assert_spectrum(&got, &want, 1e-9 * size);
+            }
+        }
+        // A Jordan block: its eigenvalue is only determined to eps^(1/3).
+        let mut rng = crate::schur::tests::Rng(7);
+        for _ in 0..20 {
+            let j = DMatrix::from_fn(3, 3, |i, k| {
+                if i == k {
+                    -1.5
+                } else if k == i + 1 {
+                    1.0
+                } else {
+                    0.0
+                }
+            });
+            let q = rng.matrix(3, 3).qr().q();
+            let got = eigenvalues(&(&q * j * q.transpose())).expect("eigenvalues");
+            assert_spectrum(&got, &[Complex::new(-1.5, 0.0); 3], 1e-4);
         }
     }
 

@@ -130,7 +130,8 @@ impl Plant<6> for MotorPlant {
 /// The largest RK4 step that is stable for the plant's own modes at state `x` under
 /// command `cmd`: the Jacobian by central differences, its eigenvalues, and for each decaying
 /// one the RK4 stability boundary along its direction. Growing modes (the pendulum falling)
-/// limit nothing: RK4 follows them at any step that resolves them. Infinite if no mode decays.
+/// limit nothing: RK4 follows them at any step that resolves them. Infinite if no mode decays
+/// or the eigenvalues cannot be computed.
 pub fn max_stable_step<const N: usize, P: Plant<N>>(
     plant: &P,
     x: &SVector<f64, N>,
@@ -146,10 +147,9 @@ pub fn max_stable_step<const N: usize, P: Plant<N>>(
             jac[(i, j)] = d[i];
         }
     }
-    match eigenvalues(&jac) {
-        Some(e) => rk4_step_limit(&e),
-        None => 0.0,
-    }
+    // A guard that cannot evaluate the plant must not refuse every step: without the
+    // eigenvalues (a non-finite Jacobian, say) there is no limit to enforce.
+    eigenvalues(&jac).map_or(f64::INFINITY, |e| rk4_step_limit(&e))
 }
 
 #[cfg(test)]
@@ -163,5 +163,32 @@ mod tests {
         let x = State::new(0.35, 0.0, -0.3, 0.0);
         let h = max_stable_step(&p, &x, &Vec2::zeros());
         assert!(h > 0.01 && h.is_finite(), "{h}");
+    }
+
+    #[test]
+    fn step_limit_of_an_undamped_arm_far_off_upright() {
+        // Issue 9: nalgebra's Schur gave up on this state's Jacobian and the guard refused
+        // every dt. numpy's eigenvalues of it are +-2.93621949 +-1.03698663i; the decaying
+        // pair bounds the step.
+        let m = Model::uniform_rods(1.0, 0.5, 1.0, 0.7).unwrap();
+        let p = RigidPlant { model: m };
+        let x = State::new(-0.6, 0.0, -1.6, 0.0);
+        let h = max_stable_step(&p, &x, &Vec2::zeros());
+        let want = crate::integrate::rk4_step_limit(&[
+            nalgebra::Complex::new(-2.93621949, 1.03698663),
+            nalgebra::Complex::new(-2.93621949, -1.03698663),
+        ]);
+        assert!((h - want).abs() < 1e-6 * want, "{h} vs {want}");
+    }
+
+    #[test]
+    fn no_eigenvalues_is_no_limit() {
+        // A non-finite Jacobian (torque overflowing the state) has no eigenvalues: the
+        // guard has nothing to compare dt with, and must not refuse it.
+        let m = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
+        let p = RigidPlant { model: m };
+        let x = State::new(0.1, 0.0, 0.0, 0.0);
+        let h = max_stable_step(&p, &x, &Vec2::new(f64::MAX, 0.0));
+        assert_eq!(h, f64::INFINITY);
     }
 }

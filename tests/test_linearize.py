@@ -214,3 +214,95 @@ def test_non_equilibria_raise(input):
         model.linearize(tilted, other, input=input)
     assert issubclass(dip.NotEquilibriumError, dip.DipError)
     assert issubclass(dip.NotEquilibriumError, ValueError)
+
+
+def _poles(a):
+    return dip.LinearModel(a, np.zeros((a.shape[0], 1))).poles()
+
+
+def _assert_same_spectrum(got, want, tol):
+    """Each of numpy's eigenvalues has its own match in ours (an optimal pairing)."""
+    from scipy.optimize import linear_sum_assignment
+
+    cost = np.abs(got[:, None] - want[None, :])
+    rows, cols = linear_sum_assignment(cost)
+    worst = cost[rows, cols].max()
+    assert worst <= tol, f"{got} vs numpy {want}: {worst:.3e} > {tol:.3e}"
+
+
+def _zero_torque_jacobian(model, x):
+    """Central differences of the state derivative, as the simulator's step guard takes them."""
+
+    def deriv(y):
+        acc = model.accel(y, [0.0, 0.0])
+        return np.array([y[1], acc[0], y[3], acc[1]])
+
+    jac = np.zeros((4, 4))
+    for j in range(4):
+        h = 1e-6 * max(abs(x[j]), 1e-3)
+        e = np.zeros(4)
+        e[j] = h
+        jac[:, j] = (deriv(x + e) - deriv(x - e)) / (2 * h)
+    return jac
+
+
+def test_poles_match_numpy_on_pendulum_jacobians():
+    """Issue 9: nalgebra's Schur gave up on the Jacobians of undamped arms off upright
+    (one real and one imaginary pair, or four +-re +-im), and simulate refused every dt."""
+    rng = np.random.default_rng(9)
+    for _ in range(300):
+        m1, m2 = rng.uniform(0.05, 5.0, 2)
+        l1, l2 = rng.uniform(0.1, 2.0, 2)
+        friction = rng.uniform(0.0, 0.5, 2) if rng.random() < 0.3 else (0.0, 0.0)
+        model = dip.Model.uniform_rods(m1, m2, l1, l2, b1=friction[0], b2=friction[1])
+        a1, a2 = rng.uniform(-np.pi, np.pi, 2)
+        w1, w2 = rng.normal(size=2) if rng.random() < 0.5 else (0.0, 0.0)
+        x = np.array([a1, w1, a2, w2])
+        a = _zero_torque_jacobian(model, x)
+        _assert_same_spectrum(_poles(a), np.linalg.eigvals(a), 1e-9 * np.abs(a).sum())
+        static = np.array([x[0], 0.0, x[2], 0.0])
+        a = model.linearize(static).A
+        _assert_same_spectrum(_poles(a), np.linalg.eigvals(a), 1e-9 * np.abs(a).sum())
+    traj = dip.simulate(dip.Model.uniform_rods(1.0, 0.5, 1.0, 0.7), [-0.6, 0, -1.6, 0], 0.01, 1e-3)
+    assert traj.status == "completed"
+
+
+def _rotation(rng, n):
+    return np.linalg.qr(rng.normal(size=(n, n)))[0]
+
+
+def test_poles_match_numpy_on_random_and_structured_matrices():
+    rng = np.random.default_rng(99)
+    cases = []
+    for n in range(1, 13):
+        cases += [rng.normal(size=(n, n)) for _ in range(20)]
+        cases += [rng.normal(size=(n, n)) * 10.0 ** rng.uniform(-200, 200) for _ in range(5)]
+    for n in (4, 6):
+        for _ in range(30):
+            # +- pairs: [[0, I], [K, 0]] has eigenvalues +-sqrt(eig K), real or imaginary.
+            k = rng.normal(size=(n // 2, n // 2)) * 30.0
+            z = np.zeros((n // 2, n // 2))
+            a = np.block([[z, np.eye(n // 2)], [k, z]])
+            cases.append(a)
+            q = _rotation(rng, n)
+            cases.append(q @ a @ q.T)
+            # Badly scaled: D^-1 A D with D over twenty decades.
+            d = 10.0 ** rng.uniform(-10, 10, n)
+            cases.append(a * d[None, :] / d[:, None])
+    # Repeated and defective eigenvalues, circulants (all eigenvalues of one modulus), zero.
+    for n in (3, 4, 6):
+        cases.append(np.roll(np.eye(n), 1, axis=1))
+        cases.append(np.diag(np.full(n, 2.0)) + np.diag(np.ones(n - 1), 1))
+        q = _rotation(rng, n)
+        cases.append(q @ np.diag([1.5] * (n // 2) + [-1.5] * (n - n // 2)) @ q.T)
+        cases.append(np.zeros((n, n)))
+    for a in cases:
+        want = np.linalg.eigvals(a)
+        got = _poles(a)
+        size = np.abs(a).sum()
+        # Defective eigenvalues are determined only to eps^(1/k) of the matrix's size.
+        defective = np.allclose(a, np.triu(a)) and np.any(np.diag(a, 1) != 0)
+        tol = (1e-4 if defective else 1e-9) * size
+        _assert_same_spectrum(got, want, tol)
+        assert np.all(np.diff(got.real) >= 0)
+
