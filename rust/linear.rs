@@ -3,7 +3,7 @@
 
 use crate::error::{check_finite_matrix, Error, Result};
 use crate::schur::real_schur;
-use nalgebra::{Complex, DMatrix};
+use nalgebra::{Complex, DMatrix, SVD};
 
 /// A continuous-time linear model. Build with [`LinearModel::new`], which checks shapes.
 #[derive(Debug, Clone, PartialEq)]
@@ -27,14 +27,85 @@ fn shape_of(m: &DMatrix<f64>) -> String {
     format!("({}, {})", m.nrows(), m.ncols())
 }
 
-/// Numerical rank with numpy's default tolerance (`max(sv) * max(rows, cols) * eps`).
-pub fn rank(m: &DMatrix<f64>) -> usize {
+/// Numerical rank with numpy's default tolerance (`max(sv) * max(rows, cols) * eps`);
+/// `None` if an entry is not finite or the SVD exhausts its iteration bound.
+///
+/// The matrix is first brought to unit size by a power of two (exact, and the rank is
+/// scale-invariant): nalgebra's SVD squares entries, so one of 1e200 gave NaN singular
+/// values and a panic in its sort, and an unbounded iteration on NaN never returned.
+pub fn rank(m: &DMatrix<f64>) -> Option<usize> {
     if m.is_empty() {
-        return 0;
+        return Some(0);
     }
-    let sv = m.clone().svd(false, false).singular_values;
+    if !m.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let amax = m.amax();
+    if amax == 0.0 {
+        return Some(0);
+    }
+    let unit = m / pow2(amax);
+    let sv = SVD::try_new(
+        unit,
+        false,
+        false,
+        f64::EPSILON,
+        100 * m.nrows().max(m.ncols()) + 1000,
+    )?
+    .singular_values;
     let tol = sv.max() * (m.nrows().max(m.ncols()) as f64) * f64::EPSILON;
-    sv.iter().filter(|&&s| s > tol).count()
+    Some(sv.iter().filter(|&&s| s > tol).count())
+}
+
+/// A power of two within a factor 2 of `x > 0`, kept a normal number (dividing by it is
+/// exact). Rounding `log2` up could give 2^1024 = inf for entries near `f64::MAX`, and
+/// everything divided by it 0.
+fn pow2(x: f64) -> f64 {
+    2f64.powi((x.log2().floor() as i32).clamp(-1022, 1023))
+}
+
+/// `[B, AB, ..., A^(n-1) B]` side by side, or with `rows` `[C; CA; ...; C A^(n-1)]` stacked.
+fn krylov(a: &DMatrix<f64>, start: &DMatrix<f64>, rows: bool) -> DMatrix<f64> {
+    let n = a.nrows();
+    if rows {
+        let p = start.nrows();
+        let mut out = DMatrix::zeros(n * p, n);
+        let mut block = start.clone();
+        for k in 0..n {
+            out.view_mut((k * p, 0), (p, n)).copy_from(&block);
+            block *= a;
+        }
+        out
+    } else {
+        let m = start.ncols();
+        let mut out = DMatrix::zeros(n, n * m);
+        let mut block = start.clone();
+        for k in 0..n {
+            out.view_mut((0, k * m), (n, m)).copy_from(&block);
+            block = a * block;
+        }
+        out
+    }
+}
+
+/// The Krylov matrix of `A / s` and `start / t`, with `s` and `t` powers of two that bring
+/// `A` to norm at most 1 and `start` to unit entries: its k-th block is the unscaled one divided
+/// by `t s^k`, so its rank is the same, and no power of `A` can overflow or underflow.
+fn scaled_krylov(a: &DMatrix<f64>, start: &DMatrix<f64>, rows: bool) -> DMatrix<f64> {
+    // ||A||_2 <= n max|a_ij|: two exact divisions, neither of which can overflow.
+    let s = a.amax();
+    let a = if s > 0.0 {
+        a / pow2(s) / pow2(a.nrows() as f64) / 2.0
+    } else {
+        a.clone()
+    };
+    let t = start.amax();
+    let start = if t > 0.0 {
+        start / pow2(t)
+    } else {
+        start.clone()
+    };
+    krylov(&a, &start, rows)
 }
 
 /// Balancing as LAPACK's `dgebal` (job 'S', scaling only): `D^-1 M D` with `D` diagonal,
@@ -139,7 +210,7 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     let unit = if amax == 0.0 || (1e-150..=1e150).contains(&amax) {
         1.0
     } else {
-        2f64.powi(amax.log2().round() as i32)
+        pow2(amax)
     };
     if unit != 1.0 {
         m /= unit;
@@ -151,6 +222,40 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     }
     e.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
     Some(e)
+}
+
+/// The error for a Krylov matrix whose entries overflowed: the powers of `A` did it (the
+/// other factor is finite, as every argument was checked).
+fn check_krylov(
+    out: &DMatrix<f64>,
+    a_name: &str,
+    a: &DMatrix<f64>,
+    other_name: &str,
+    other: &DMatrix<f64>,
+) -> Result<()> {
+    if out.iter().all(|v| v.is_finite()) {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        a_name,
+        format!(
+            "a matrix with entries up to {:.6e} ({other_name}'s up to {:.6e})",
+            a.amax(),
+            other.amax()
+        ),
+        &format!(
+            "entries small enough that every power of {a_name} up to n - 1 times \
+             {other_name} is finite in f64 (the rank methods have no such limit)"
+        ),
+    ))
+}
+
+fn svd_failed(other_name: &str) -> Error {
+    Error::invalid(
+        "A",
+        format!("a matrix whose Krylov matrix with {other_name} has no convergent SVD"),
+        "a matrix whose singular values can be computed",
+    )
 }
 
 impl LinearModel {
@@ -200,37 +305,49 @@ impl LinearModel {
     }
 
     /// The controllability matrix `[B, AB, ..., A^(n-1) B]` (python-control's `ctrb`).
-    pub fn ctrb(&self) -> DMatrix<f64> {
-        let (n, m, _) = self.dims();
-        let mut out = DMatrix::zeros(n, n * m);
-        let mut block = self.b.clone();
-        for k in 0..n {
-            out.view_mut((0, k * m), (n, m)).copy_from(&block);
-            block = &self.a * block;
-        }
-        out
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `A` if a power of `A` times `B` overflows f64
+    /// (`A` of 1e110 with n = 4 does): the matrix cannot be returned, while
+    /// [`LinearModel::ctrb_rank`] still can, as it never forms it.
+    pub fn ctrb(&self) -> Result<DMatrix<f64>> {
+        let out = krylov(&self.a, &self.b, false);
+        check_krylov(&out, "A", &self.a, "B", &self.b)?;
+        Ok(out)
     }
 
     /// The observability matrix `[C; CA; ...; C A^(n-1)]` (python-control's `obsv`).
-    pub fn obsv(&self) -> DMatrix<f64> {
-        let (n, _, p) = self.dims();
-        let mut out = DMatrix::zeros(n * p, n);
-        let mut block = self.c.clone();
-        for k in 0..n {
-            out.view_mut((k * p, 0), (p, n)).copy_from(&block);
-            block *= &self.a;
-        }
-        out
+    ///
+    /// # Errors
+    /// As [`LinearModel::ctrb`], for `C` times powers of `A`.
+    pub fn obsv(&self) -> Result<DMatrix<f64>> {
+        let out = krylov(&self.a, &self.c, true);
+        check_krylov(&out, "A", &self.a, "C", &self.c)?;
+        Ok(out)
     }
 
     /// Rank of [`LinearModel::ctrb`]; `n` means controllable.
-    pub fn ctrb_rank(&self) -> usize {
-        rank(&self.ctrb())
+    ///
+    /// Computed on the controllability matrix of `(A / s, B / t)` (`s`, `t` powers of two
+    /// that bring `A` to norm at most 1 and `B` to unit entries), whose k-th block is
+    /// `A^k B / (t s^k)`: the same rank in exact arithmetic, no overflow whatever the scale
+    /// of `A`, and blocks of comparable size, so the rank decision is not dominated by the
+    /// highest power of `A`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `A` in the (never observed) case that the SVD
+    /// exhausts its iteration bound.
+    pub fn ctrb_rank(&self) -> Result<usize> {
+        rank(&scaled_krylov(&self.a, &self.b, false)).ok_or_else(|| svd_failed("B"))
     }
 
-    /// Rank of [`LinearModel::obsv`]; `n` means observable.
-    pub fn obsv_rank(&self) -> usize {
-        rank(&self.obsv())
+    /// Rank of [`LinearModel::obsv`]; `n` means observable. Scaled as
+    /// [`LinearModel::ctrb_rank`].
+    ///
+    /// # Errors
+    /// As [`LinearModel::ctrb_rank`].
+    pub fn obsv_rank(&self) -> Result<usize> {
+        rank(&scaled_krylov(&self.a, &self.c, true)).ok_or_else(|| svd_failed("C"))
     }
 
     /// The closed loop under `u = r - K x` with the new input `r`:
@@ -328,8 +445,8 @@ mod tests {
         for (got, want) in p.iter().zip(want) {
             assert!((got.re - want).abs() < 5e-5 && got.im.abs() < 1e-9, "{p:?}");
         }
-        assert_eq!(lin.ctrb_rank(), 4);
-        assert_eq!(lin.obsv_rank(), 4);
+        assert_eq!(lin.ctrb_rank(), Ok(4));
+        assert_eq!(lin.obsv_rank(), Ok(4));
     }
 
     #[test]
@@ -498,6 +615,87 @@ mod tests {
             let got = eigenvalues(&(&q * j * q.transpose())).expect("eigenvalues");
             assert_spectrum(&got, &[Complex::new(-1.5, 0.0); 3], 1e-4);
         }
+    }
+
+    #[test]
+    fn ranks_are_scale_free_and_bounded() {
+        // Issue 9: A * 1e110 overflowed A^3 B and the SVD of the inf-laden matrix never
+        // returned; a C of 1e308 entries did the same for obsv; a full 1e200 A panicked
+        // in nalgebra's SVD (NaN singular values). The ranks are the unscaled ones.
+        let lin = paper();
+        for scale in [1e-300, 1e-110, 1.0, 1e110, 1e300] {
+            let big = LinearModel::new(&lin.a * scale, lin.b.clone(), lin.c.clone(), lin.d.clone())
+                .unwrap();
+            assert_eq!(big.ctrb_rank(), Ok(4), "A * {scale:e}");
+            assert_eq!(big.obsv_rank(), Ok(4), "A * {scale:e}");
+        }
+        let huge_c = LinearModel::new(
+            lin.a.clone(),
+            lin.b.clone(),
+            DMatrix::from_element(2, 4, 1e308),
+            lin.d.clone(),
+        )
+        .unwrap();
+        // Both outputs read the same sum of the states: the rank of one output's.
+        let one_c = LinearModel::new(
+            lin.a.clone(),
+            lin.b.clone(),
+            DMatrix::from_element(1, 4, 1.0),
+            DMatrix::zeros(1, 2),
+        )
+        .unwrap();
+        assert_eq!(huge_c.obsv_rank(), one_c.obsv_rank());
+        assert!(huge_c.obsv_rank().unwrap() >= 1);
+        // A = 1e200 everywhere maps B = ones onto itself: rank 1.
+        let full = LinearModel::new(
+            DMatrix::from_element(3, 3, 1e200),
+            DMatrix::from_element(3, 1, 1.0),
+            DMatrix::identity(3, 3),
+            DMatrix::zeros(3, 1),
+        )
+        .unwrap();
+        assert_eq!(full.ctrb_rank(), Ok(1));
+        assert_eq!(full.obsv_rank(), Ok(3));
+        // An uncontrollable pair stays uncontrollable at any scale.
+        let a = DMatrix::from_row_slice(3, 3, &[1.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 3.0]);
+        let b = DMatrix::from_column_slice(3, 1, &[1.0, 1.0, 0.0]);
+        for scale in [1e-200, 1.0, 1e200] {
+            let lin = LinearModel::new(
+                &a * scale,
+                &b * scale,
+                DMatrix::identity(3, 3),
+                DMatrix::zeros(3, 1),
+            )
+            .unwrap();
+            assert_eq!(lin.ctrb_rank(), Ok(2), "{scale:e}");
+        }
+        // Entries at the top of the range: no scale factor may round up to inf.
+        let top = DMatrix::from_row_slice(2, 2, &[f64::MAX, 0.0, 0.0, f64::MAX]);
+        assert_eq!(rank(&top), Some(2));
+        let lin = LinearModel::new(top.clone(), top.clone(), top, DMatrix::zeros(2, 2)).unwrap();
+        assert_eq!((lin.ctrb_rank(), lin.obsv_rank()), (Ok(2), Ok(2)));
+        let e = lin.poles().unwrap();
+        assert!(e.iter().all(|z| z.re == f64::MAX && z.im == 0.0), "{e:?}");
+        assert_eq!(rank(&DMatrix::from_element(2, 2, f64::NAN)), None);
+        assert_eq!(rank(&DMatrix::zeros(2, 3)), Some(0));
+    }
+
+    #[test]
+    fn overflowing_krylov_matrices_are_errors_naming_a() {
+        let lin = paper();
+        let big =
+            LinearModel::new(&lin.a * 1e110, lin.b.clone(), lin.c.clone(), lin.d.clone()).unwrap();
+        for result in [big.ctrb(), big.obsv()] {
+            match result {
+                Err(Error::InvalidParameter { name, expected, .. }) => {
+                    assert_eq!(name, "A");
+                    assert!(expected.contains("finite"), "{expected}");
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+        assert_eq!(lin.ctrb().unwrap().ncols(), 8);
+        assert_eq!(lin.obsv().unwrap().nrows(), 8);
     }
 
     #[test]

@@ -306,3 +306,37 @@ def test_poles_match_numpy_on_random_and_structured_matrices():
         _assert_same_spectrum(got, want, tol)
         assert np.all(np.diff(got.real) >= 0)
 
+
+def test_ranks_are_bounded_and_scale_free():
+    """Issue 9: A * 1e110 made ctrb_rank hang (inf in A^3 B), a C of 1e308 entries made
+    obsv_rank hang, a full 1e200 A panicked; ctrb() returned inf silently."""
+    lin = dip.Model.paper().linearize()
+    for scale in (1e-300, 1e-110, 1.0, 1e110, 1e300):
+        big = dip.LinearModel(lin.A * scale, lin.B)
+        assert big.ctrb_rank() == 4
+        assert big.obsv_rank() == 4
+    huge_c = dip.LinearModel(lin.A, lin.B, np.full((2, 4), 1e308))
+    ones_c = dip.LinearModel(lin.A, lin.B, np.ones((1, 4)))
+    assert huge_c.obsv_rank() == ones_c.obsv_rank() == np.linalg.matrix_rank(ones_c.obsv())
+    assert dip.LinearModel(np.full((3, 3), 1e200), np.ones((3, 1))).ctrb_rank() == 1
+    # Where the matrices are representable, the ranks are numpy's on python-control's.
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        n, m = rng.integers(1, 7), rng.integers(1, 3)
+        a = rng.normal(size=(n, n))
+        b = rng.normal(size=(n, m)) @ np.diag(rng.random(m) < 0.7)  # sometimes a zero column
+        if rng.random() < 0.5:  # block-diagonal A, B reaching one block only
+            k = rng.integers(0, n)
+            a[:k, k:] = a[k:, :k] = 0.0
+            b[k:] = 0.0
+        lm = dip.LinearModel(a, b, b.T)
+        assert lm.ctrb_rank() == np.linalg.matrix_rank(control.ctrb(a, b))
+        assert lm.obsv_rank() == np.linalg.matrix_rank(control.obsv(a, b.T))
+
+
+def test_overflowing_ctrb_and_obsv_raise_naming_a():
+    lin = dip.Model.paper().linearize()
+    big = dip.LinearModel(lin.A * 1e110, lin.B)
+    for method in (big.ctrb, big.obsv):
+        with pytest.raises(dip.InvalidParameterError, match=r"invalid A = .*powers? of A"):
+            method()

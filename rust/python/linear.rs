@@ -94,16 +94,16 @@ impl PyLinear {
         Ok(complex_to_py(py, &self.inner.poles().py()?))
     }
     fn ctrb<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        mat_to_py(py, &self.inner.ctrb())
+        mat_to_py(py, &self.inner.ctrb().py()?)
     }
-    fn ctrb_rank(&self) -> usize {
-        self.inner.ctrb_rank()
+    fn ctrb_rank(&self) -> PyResult<usize> {
+        self.inner.ctrb_rank().py()
     }
     fn obsv<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        mat_to_py(py, &self.inner.obsv())
+        mat_to_py(py, &self.inner.obsv().py()?)
     }
-    fn obsv_rank(&self) -> usize {
-        self.inner.obsv_rank()
+    fn obsv_rank(&self) -> PyResult<usize> {
+        self.inner.obsv_rank().py()
     }
 
     /// `(num, den)`: `num` of shape `(noutputs, ninputs, n + 1)`, `den` of shape `(n + 1,)`,
