@@ -29,6 +29,7 @@ pub mod linear;
 pub mod linearize;
 pub mod lockstep;
 pub mod lqr;
+mod lyapunov;
 pub mod model;
 pub mod motor;
 pub mod pid;

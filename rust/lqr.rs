@@ -5,8 +5,9 @@
 //!
 //! # Methods, and why these
 //! nalgebra has no ordered real Schur form or QZ, so the Schur-vector methods behind SciPy and
-//! SLICOT are out of reach. Both solvers below need only LU and QR, converge quadratically,
-//! and are made accurate to rounding level by a final Newton step:
+//! SLICOT are out of reach. Both solvers below need only LU and QR (and the unordered real
+//! Schur form of [`crate::schur`] for the Newton steps), converge quadratically, and are made
+//! accurate to rounding level by a final Newton step:
 //!
 //! - **CARE** ([`care`]): the matrix sign function of the Hamiltonian
 //!   `H = [[A, -G], [-Q, -A']]`, `G = B R^-1 B'`, by Newton's iteration `Z <- (cZ + (cZ)^-1)/2`
@@ -25,8 +26,8 @@
 //!   `Ac' D Ac - D = -res(S)` (discrete) for `D` and update `S <- S + D`. This is the same
 //!   iterate as solving for the new `S` directly, but the right-hand side is the small
 //!   residual, so the update does not lose the digits already won. The Lyapunov and Stein
-//!   equations are solved as their `n^2 x n^2` Kronecker systems by LU: exact, simple and
-//!   cheap for the `n <= ~12` of a design problem.
+//!   equations are solved in O(n^3) by Bartels–Stewart on the real Schur form of `Ac`
+//!   ([`crate::lyapunov`]; the `n^2 x n^2` Kronecker systems solved before were O(n^6)).
 //!
 //! Every solution is checked before it is returned: the relative residual ([`care_residual`],
 //! [`dare_residual`]) must be below `1e-8` (it is typically `1e-15`) and `A - B K` must be
@@ -34,6 +35,7 @@
 //! PBH test ([`check_stabilizable`]), so an unreachable unstable mode gets its own error.
 
 use crate::linear::eigenvalues;
+use crate::lyapunov::{solve_lyapunov, solve_stein};
 use nalgebra::{Cholesky, Complex, DMatrix, Dyn, SymmetricEigen, SVD};
 
 use crate::error::{Error, Result};
@@ -686,31 +688,6 @@ fn refine(
         (s, res) = (next, next_res);
     }
     s
-}
-
-/// Solves `Ac' X + X Ac = C` through `(I ⊗ Ac' + Ac' ⊗ I) vec X = vec C`.
-fn solve_lyapunov(ac: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let n = ac.nrows();
-    let eye = DMatrix::<f64>::identity(n, n);
-    let act = ac.transpose();
-    solve_vec(eye.kronecker(&act) + act.kronecker(&eye), c)
-}
-
-/// Solves `Ac' X Ac - X = C` through `(Ac' ⊗ Ac' - I) vec X = vec C`.
-fn solve_stein(ac: &DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let n = ac.nrows();
-    let act = ac.transpose();
-    solve_vec(act.kronecker(&act) - DMatrix::identity(n * n, n * n), c)
-}
-
-fn solve_vec(op: DMatrix<f64>, c: &DMatrix<f64>) -> Option<DMatrix<f64>> {
-    let n = c.nrows();
-    let x = op
-        .lu()
-        .solve(&DMatrix::from_column_slice(n * n, 1, c.as_slice()))?;
-    x.iter()
-        .all(|v| v.is_finite())
-        .then(|| DMatrix::from_column_slice(n, n, x.as_slice()))
 }
 
 fn is_stable(e: &[Complex<f64>], discrete: bool) -> bool {

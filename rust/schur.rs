@@ -26,7 +26,6 @@ pub(crate) struct RealSchur {
     /// between blocks, are exactly zero.
     pub t: DMatrix<f64>,
     /// Orthogonal; present when asked for.
-    #[allow(dead_code)] // read by the Lyapunov solvers of the next commit
     pub z: Option<DMatrix<f64>>,
 }
 

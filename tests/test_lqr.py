@@ -42,6 +42,32 @@ def test_lqr_random_vs_control(n, m):
     assert np.max(np.abs(residual)) <= 1e-9 * max(1.0, np.max(np.abs(S)) * np.max(np.abs(A)))
 
 
+@pytest.mark.parametrize("n", [24, 60, 100])
+def test_lqr_and_dlqr_of_large_systems_vs_scipy(n):
+    """Issue 9: the Newton steps solved their Lyapunov/Stein equations as n^2 x n^2 systems
+    (0.8 s at n = 32, out of memory at n = 100). Bartels-Stewart is O(n^3)."""
+    import scipy.linalg
+
+    rng = np.random.default_rng([9, n])
+    m = max(2, n // 10)
+    A = rng.normal(size=(n, n)) / np.sqrt(n)  # spectral radius ~1: some modes unstable
+    B = rng.normal(size=(n, m))
+    Q, R = np.eye(n), np.eye(m)
+    K, S, E = dip.lqr(A, B, Q, R)
+    assert_rel(S, scipy.linalg.solve_continuous_are(A, B, Q, R), 1e-8, "lqr S large")
+    residual = A.T @ S + S @ A - S @ B @ np.linalg.solve(R, B.T @ S) + Q
+    assert np.linalg.norm(residual) <= 1e-10 * np.linalg.norm(A.T @ S)
+    eig_cl = np.linalg.eigvals(A - B @ K)
+    assert np.all(eig_cl.real < 0)
+    assert_rel(E, match_to(E, eig_cl), 1e-8, "lqr E large")
+    Ad = 0.9 * A
+    K, S, E = dip.dlqr(Ad, B, Q, R)
+    assert_rel(S, scipy.linalg.solve_discrete_are(Ad, B, Q, R), 1e-8, "dlqr S large")
+    eig_cl = np.linalg.eigvals(Ad - B @ K)
+    assert np.all(np.abs(eig_cl) < 1)
+    assert_rel(E, match_to(E, eig_cl), 1e-8, "dlqr E large")
+
+
 def test_lqr_stabilizable_but_not_controllable():
     """An unreachable but stable mode is fine: no error, and the answer is control's."""
     A = np.diag([-1.0, 2.0])
