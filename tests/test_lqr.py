@@ -68,6 +68,44 @@ def test_lqr_and_dlqr_of_large_systems_vs_scipy(n):
     assert_rel(E, match_to(E, eig_cl), 1e-8, "dlqr E large")
 
 
+@pytest.mark.parametrize("solver", [dip.lqr, dip.dlqr])
+def test_lqr_releases_the_gil(solver):
+    """The main thread runs while a worker thread is inside a large design. With a switch
+    interval of minutes, a thread holding the GIL keeps it until it blocks or releases it,
+    so the main thread can take a time stamp in the middle of the call only if the call
+    released the GIL (the argument conversion may release it briefly at the start)."""
+    import sys
+    import threading
+    import time
+
+    rng = np.random.default_rng(3)
+    n = 100
+    A = 0.9 * rng.normal(size=(n, n)) / np.sqrt(n)
+    B = rng.normal(size=(n, 10))
+    done = threading.Event()
+    call, stamps = [], []
+
+    def work():
+        call.append(time.perf_counter())
+        solver(A, B, np.eye(n), np.eye(10))
+        call.append(time.perf_counter())
+        done.set()
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(300.0)
+    try:
+        worker = threading.Thread(target=work)
+        worker.start()
+        while not done.wait(0.001):
+            stamps.append(time.perf_counter())
+        worker.join()
+    finally:
+        sys.setswitchinterval(interval)
+    start, end = call
+    middle = (start + 0.25 * (end - start), end - 0.25 * (end - start))
+    assert any(middle[0] < t < middle[1] for t in stamps), (call, stamps)
+
+
 def test_lqr_stabilizable_but_not_controllable():
     """An unreachable but stable mode is fine: no error, and the answer is control's."""
     A = np.diag([-1.0, 2.0])

@@ -178,7 +178,9 @@ pub(crate) fn py_lqr<'py>(
     R: &Bound<'py, PyAny>,
 ) -> PyResult<LqrResult<'py>> {
     let [a, b, q, r] = lqr_args(A, B, Q, R)?;
-    lqr_to_py(py, &lqr::lqr(&a, &b, &q, &r).py()?)
+    // O(n^3) work that touches no Python object: let other threads run meanwhile.
+    let sol = py.detach(|| lqr::lqr(&a, &b, &q, &r));
+    lqr_to_py(py, &sol.py()?)
 }
 
 /// Discrete-time LQR: `(K, S, E)` as python-control's `dlqr`.
@@ -192,7 +194,8 @@ pub(crate) fn py_dlqr<'py>(
     R: &Bound<'py, PyAny>,
 ) -> PyResult<LqrResult<'py>> {
     let [a, b, q, r] = lqr_args(A, B, Q, R)?;
-    lqr_to_py(py, &lqr::dlqr(&a, &b, &q, &r).py()?)
+    let sol = py.detach(|| lqr::dlqr(&a, &b, &q, &r));
+    lqr_to_py(py, &sol.py()?)
 }
 
 /// Zero-order-hold discretization: `(Ad, Bd)`.
