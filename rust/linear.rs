@@ -250,6 +250,14 @@ fn check_krylov(
     ))
 }
 
+fn tf_overflow(name: &str, m: &DMatrix<f64>, what: &str) -> Error {
+    Error::invalid(
+        name,
+        format!("a matrix with entries up to {:.6e}", m.amax()),
+        &format!("entries small enough that the coefficients of {what} are finite in f64"),
+    )
+}
+
 fn svd_failed(other_name: &str) -> Error {
     Error::invalid(
         "A",
@@ -377,7 +385,12 @@ impl LinearModel {
     /// `adj(sI - A) = sum_k N_k s^(n-1-k)` with only matrix products, exactly for the small
     /// systems this library builds; for large or badly scaled `A` (n beyond ~10) its
     /// coefficients lose accuracy.
-    pub fn tf(&self) -> TransferFunction {
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `A` if a coefficient of the characteristic
+    /// polynomial overflows f64 (they grow like `|A|^n`: `A` of 1e110 with n = 4), or the
+    /// larger of `B` and `C` (or `D`) if a numerator coefficient does.
+    pub fn tf(&self) -> Result<TransferFunction> {
         let (n, m, p) = self.dims();
         let identity = DMatrix::<f64>::identity(n, n);
         let mut den = vec![0.0; n + 1];
@@ -391,6 +404,9 @@ impl LinearModel {
             adjugate_terms.push(nk);
             nk = an + &identity * ck;
         }
+        if !den.iter().all(|c| c.is_finite()) {
+            return Err(tf_overflow("A", &self.a, "the characteristic polynomial"));
+        }
         let mut num = vec![vec![vec![0.0; n + 1]; m]; p];
         for (k, adj) in adjugate_terms.iter().enumerate() {
             let g = &self.c * adj * &self.b;
@@ -400,6 +416,16 @@ impl LinearModel {
                 }
             }
         }
+        let finite =
+            |num: &Vec<Vec<Vec<f64>>>| num.iter().flatten().flatten().all(|c| c.is_finite());
+        if !finite(&num) {
+            let (name, m) = if self.c.amax() >= self.b.amax() {
+                ("C", &self.c)
+            } else {
+                ("B", &self.b)
+            };
+            return Err(tf_overflow(name, m, "a numerator"));
+        }
         for i in 0..p {
             for j in 0..m {
                 for k in 0..=n {
@@ -407,7 +433,10 @@ impl LinearModel {
                 }
             }
         }
-        TransferFunction { num, den }
+        if !finite(&num) {
+            return Err(tf_overflow("D", &self.d, "a numerator"));
+        }
+        Ok(TransferFunction { num, den })
     }
 }
 
@@ -451,7 +480,7 @@ mod tests {
 
     #[test]
     fn paper_open_loop_transfer_functions() {
-        let tf = paper().tf();
+        let tf = paper().tf().unwrap();
         let den = [1.0, 0.0, -73.575, 0.0, 44.145 * 14.715];
         for (g, w) in tf.den.iter().zip(den) {
             assert!((g - w).abs() < 1e-9, "{:?}", tf.den);
@@ -476,7 +505,7 @@ mod tests {
     #[test]
     fn transfer_function_evaluates_like_the_resolvent() {
         let lin = paper();
-        let tf = lin.tf();
+        let tf = lin.tf().unwrap();
         let s = Complex::new(0.3, 1.7);
         let eval = |c: &[f64]| c.iter().fold(Complex::new(0.0, 0.0), |acc, &x| acc * s + x);
         let ac = lin.a.map(|v| Complex::new(v, 0.0));
@@ -681,7 +710,7 @@ mod tests {
     }
 
     #[test]
-    fn overflowing_krylov_matrices_are_errors_naming_a() {
+    fn overflowing_krylov_matrices_and_transfer_functions_are_errors() {
         let lin = paper();
         let big =
             LinearModel::new(&lin.a * 1e110, lin.b.clone(), lin.c.clone(), lin.d.clone()).unwrap();
@@ -695,6 +724,28 @@ mod tests {
             }
         }
         assert_eq!(lin.ctrb().unwrap().ncols(), 8);
+        // The transfer function too: its denominator grows like |A|^4.
+        assert!(matches!(big.tf(), Err(Error::InvalidParameter { ref name, .. }) if name == "A"));
+        let huge_c = LinearModel::new(
+            lin.a.clone(),
+            lin.b.clone(),
+            DMatrix::from_element(2, 4, 1e308),
+            lin.d.clone(),
+        )
+        .unwrap();
+        assert!(
+            matches!(huge_c.tf(), Err(Error::InvalidParameter { ref name, .. }) if name == "C")
+        );
+        let huge_d = LinearModel::new(
+            lin.a.clone(),
+            lin.b.clone(),
+            lin.c.clone(),
+            DMatrix::from_element(2, 2, 1e306),
+        )
+        .unwrap();
+        assert!(
+            matches!(huge_d.tf(), Err(Error::InvalidParameter { ref name, .. }) if name == "D")
+        );
         assert_eq!(lin.obsv().unwrap().nrows(), 8);
     }
 

@@ -746,7 +746,7 @@ mod tests {
     fn loop_response_agrees_with_the_transfer_function_polynomials() {
         let (lin, k) = paper();
         let cl = lin.closed_loop(&k).unwrap();
-        let tf = cl.tf();
+        let tf = cl.tf().unwrap();
         let poly = |c: &[f64], s: Complex<f64>| {
             c.iter().fold(Complex::new(0.0, 0.0), |acc, &v| acc * s + v)
         };

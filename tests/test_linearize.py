@@ -334,9 +334,14 @@ def test_ranks_are_bounded_and_scale_free():
         assert lm.obsv_rank() == np.linalg.matrix_rank(control.obsv(a, b.T))
 
 
-def test_overflowing_ctrb_and_obsv_raise_naming_a():
+def test_overflowing_ctrb_obsv_and_tf_raise_naming_the_argument():
     lin = dip.Model.paper().linearize()
     big = dip.LinearModel(lin.A * 1e110, lin.B)
     for method in (big.ctrb, big.obsv):
         with pytest.raises(dip.InvalidParameterError, match=r"invalid A = .*powers? of A"):
             method()
+    # tf() returned a NaN denominator and inf numerators here.
+    with pytest.raises(dip.InvalidParameterError, match=r"invalid A = .*characteristic"):
+        big.tf()
+    with pytest.raises(dip.InvalidParameterError, match=r"invalid C = .*numerator"):
+        dip.LinearModel(lin.A, lin.B, np.full((2, 4), 1e308)).tf()

@@ -109,7 +109,7 @@ impl PyLinear {
     /// `(num, den)`: `num` of shape `(noutputs, ninputs, n + 1)`, `den` of shape `(n + 1,)`,
     /// highest power first.
     fn tf<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyArray3<f64>>, F64Array1<'py>)> {
-        let tf = self.inner.tf();
+        let tf = self.inner.tf().py()?;
         let (n, m, p) = self.inner.dims();
         let flat: Vec<f64> = tf.num.iter().flatten().flatten().copied().collect();
         let num = PyArray1::from_vec(py, flat).reshape([p, m, n + 1])?;
