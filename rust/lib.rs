@@ -20,6 +20,7 @@
 
 pub mod control;
 pub mod discretize;
+pub mod eigen;
 pub mod error;
 pub mod fastmath;
 pub mod feasibility;

@@ -5,9 +5,9 @@
 //!
 //! # Methods, and why these
 //! nalgebra has no ordered real Schur form or QZ, so the Schur-vector methods behind SciPy and
-//! SLICOT are out of reach. Both solvers below need only LU and QR (and the unordered real
-//! Schur form of [`crate::schur`] for the Newton steps), converge quadratically, and are made
-//! accurate to rounding level by a final Newton step:
+//! SLICOT are out of reach. Both solvers below need only LU and QR (and, for the Newton
+//! steps, the unordered real Schur form of module `schur`), converge quadratically, and are
+//! made accurate to rounding level by a final Newton step:
 //!
 //! - **CARE** ([`care`]): the matrix sign function of the Hamiltonian
 //!   `H = [[A, -G], [-Q, -A']]`, `G = B R^-1 B'`, by Newton's iteration `Z <- (cZ + (cZ)^-1)/2`
@@ -27,7 +27,7 @@
 //!   iterate as solving for the new `S` directly, but the right-hand side is the small
 //!   residual, so the update does not lose the digits already won. The Lyapunov and Stein
 //!   equations are solved in O(n^3) by Bartels–Stewart on the real Schur form of `Ac`
-//!   ([`crate::lyapunov`]; the `n^2 x n^2` Kronecker systems solved before were O(n^6)).
+//!   (module `lyapunov`; the `n^2 x n^2` Kronecker systems solved before were O(n^6)).
 //!
 //! Every solution is checked before it is returned: the relative residual ([`care_residual`],
 //! [`dare_residual`]) must be below `1e-8` (it is typically `1e-15`) and `A - B K` must be

@@ -1,7 +1,7 @@
 //! The continuous Lyapunov equation `A' X + X A = C` and the discrete Stein equation
 //! `A' X A - X = C`, in O(n^3) by the Bartels–Stewart method.
 //!
-//! With the real Schur form `A = Z T Z'` ([`crate::schur`]) both become triangular in
+//! With the real Schur form `A = Z T Z'` (module `schur`) both become triangular in
 //! `Y = Z' X Z`: `T' Y + Y T = F` and `T' Y T - Y = F` with `F = Z' C Z`, solved block by
 //! block (1x1 and 2x2 diagonal blocks of `T`) from the top left, each block a Sylvester
 //! equation of at most four unknowns. Bartels & Stewart, "Solution of the matrix equation
