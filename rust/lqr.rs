@@ -203,19 +203,33 @@ pub fn check_stabilizable(a: &DMatrix<f64>, b: &DMatrix<f64>, discrete: bool) ->
         } else {
             lam.re >= -re_tol
         };
-        if !unstable {
+        // [A - conj(λ) I, B] is the conjugate of [A - λI, B], with the same singular
+        // values: of a pair (sorted `re - i im` first, the one an error names) test one.
+        if !unstable || lam.im > 0.0 {
             continue;
         }
-        let pbh = DMatrix::from_fn(n, n + m, |i, j| {
-            if j < n {
-                Complex::new(a[(i, j)], 0.0) - if i == j { lam } else { Complex::ZERO }
-            } else {
-                Complex::new(b[(i, j - n)], 0.0)
-            }
-        });
-        let sv = SVD::try_new(pbh, false, false, f64::EPSILON, 1000)
-            .ok_or_else(|| riccati("the SVD of the PBH test did not converge", f64::NAN))?
-            .singular_values;
+        // One SVD of an n x (n + m) matrix per unstable eigenvalue: real arithmetic for a
+        // real one, about a quarter of the cost of the complex SVD.
+        let sv = if lam.im == 0.0 {
+            let pbh = DMatrix::from_fn(n, n + m, |i, j| {
+                if j < n {
+                    a[(i, j)] - if i == j { lam.re } else { 0.0 }
+                } else {
+                    b[(i, j - n)]
+                }
+            });
+            SVD::try_new(pbh, false, false, f64::EPSILON, 1000).map(|s| s.singular_values)
+        } else {
+            let pbh = DMatrix::from_fn(n, n + m, |i, j| {
+                if j < n {
+                    Complex::new(a[(i, j)], 0.0) - if i == j { lam } else { Complex::ZERO }
+                } else {
+                    Complex::new(b[(i, j - n)], 0.0)
+                }
+            });
+            SVD::try_new(pbh, false, false, f64::EPSILON, 1000).map(|s| s.singular_values)
+        }
+        .ok_or_else(|| riccati("the SVD of the PBH test did not converge", f64::NAN))?;
         if sv.min() <= PBH_TOL * sv.max() {
             return Err(Error::NotStabilizable {
                 eigenvalue: format!("{lam}"),
