@@ -64,10 +64,17 @@ pub(crate) fn pow2(x: f64) -> f64 {
     2f64.powi((x.log2().floor() as i32).clamp(-1022, 1023))
 }
 
-/// `[B, AB, ..., A^(n-1) B]` side by side, or with `rows` `[C; CA; ...; C A^(n-1)]` stacked.
-fn krylov(a: &DMatrix<f64>, start: &DMatrix<f64>, rows: bool) -> DMatrix<f64> {
+/// Which Krylov matrix: controllability `[B, AB, ...]` or observability `[C; CA; ...]`.
+#[derive(Clone, Copy)]
+enum Krylov {
+    Ctrb,
+    Obsv,
+}
+
+/// `[B, AB, ..., A^(n-1) B]` side by side, or `[C; CA; ...; C A^(n-1)]` stacked.
+fn krylov(a: &DMatrix<f64>, start: &DMatrix<f64>, kind: Krylov) -> DMatrix<f64> {
     let n = a.nrows();
-    if rows {
+    if let Krylov::Obsv = kind {
         let p = start.nrows();
         let mut out = DMatrix::zeros(n * p, n);
         let mut block = start.clone();
@@ -91,7 +98,7 @@ fn krylov(a: &DMatrix<f64>, start: &DMatrix<f64>, rows: bool) -> DMatrix<f64> {
 /// The Krylov matrix of `A / s` and `start / t`, with `s` and `t` powers of two that bring
 /// `A` to norm at most 1 and `start` to unit entries: its k-th block is the unscaled one divided
 /// by `t s^k`, so its rank is the same, and no power of `A` can overflow or underflow.
-fn scaled_krylov(a: &DMatrix<f64>, start: &DMatrix<f64>, rows: bool) -> DMatrix<f64> {
+fn scaled_krylov(a: &DMatrix<f64>, start: &DMatrix<f64>, kind: Krylov) -> DMatrix<f64> {
     // ||A||_2 <= n max|a_ij|: two exact divisions, neither of which can overflow.
     let s = a.amax();
     let a = if s > 0.0 {
@@ -105,7 +112,7 @@ fn scaled_krylov(a: &DMatrix<f64>, start: &DMatrix<f64>, rows: bool) -> DMatrix<
     } else {
         start.clone()
     };
-    krylov(&a, &start, rows)
+    krylov(&a, &start, kind)
 }
 
 /// The error for a Krylov matrix whose entries overflowed: the powers of `A` did it (the
@@ -203,7 +210,7 @@ impl LinearModel {
     /// (`A` of 1e110 with n = 4 does): the matrix cannot be returned, while
     /// [`LinearModel::ctrb_rank`] still can, as it never forms it.
     pub fn ctrb(&self) -> Result<DMatrix<f64>> {
-        let out = krylov(&self.a, &self.b, false);
+        let out = krylov(&self.a, &self.b, Krylov::Ctrb);
         check_krylov(&out, "A", &self.a, "B", &self.b)?;
         Ok(out)
     }
@@ -213,7 +220,7 @@ impl LinearModel {
     /// # Errors
     /// As [`LinearModel::ctrb`], for `C` times powers of `A`.
     pub fn obsv(&self) -> Result<DMatrix<f64>> {
-        let out = krylov(&self.a, &self.c, true);
+        let out = krylov(&self.a, &self.c, Krylov::Obsv);
         check_krylov(&out, "A", &self.a, "C", &self.c)?;
         Ok(out)
     }
@@ -230,7 +237,7 @@ impl LinearModel {
     /// [`Error::InvalidParameter`] naming `A` in the (never observed) case that the SVD
     /// exhausts its iteration bound.
     pub fn ctrb_rank(&self) -> Result<usize> {
-        rank(&scaled_krylov(&self.a, &self.b, false)).ok_or_else(|| svd_failed("B"))
+        rank(&scaled_krylov(&self.a, &self.b, Krylov::Ctrb)).ok_or_else(|| svd_failed("B"))
     }
 
     /// Rank of [`LinearModel::obsv`]; `n` means observable. Scaled as
@@ -239,7 +246,7 @@ impl LinearModel {
     /// # Errors
     /// As [`LinearModel::ctrb_rank`].
     pub fn obsv_rank(&self) -> Result<usize> {
-        rank(&scaled_krylov(&self.a, &self.c, true)).ok_or_else(|| svd_failed("C"))
+        rank(&scaled_krylov(&self.a, &self.c, Krylov::Obsv)).ok_or_else(|| svd_failed("C"))
     }
 
     /// The closed loop under `u = r - K x` with the new input `r`:
