@@ -20,6 +20,7 @@
 
 pub mod control;
 pub mod discretize;
+pub mod eigen;
 pub mod error;
 pub mod fastmath;
 pub mod feasibility;
@@ -29,11 +30,13 @@ pub mod linear;
 pub mod linearize;
 pub mod lockstep;
 pub mod lqr;
+mod lyapunov;
 pub mod model;
 pub mod motor;
 pub mod pid;
 pub mod plant;
 pub mod pool;
+mod schur;
 pub mod sim;
 pub mod summary;
 pub mod sweep;

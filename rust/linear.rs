@@ -1,8 +1,9 @@
 //! Linear state-space models `x' = A x + B u`, `y = C x + D u`: poles, controllability,
 //! observability and the transfer-function matrix, for any size.
 
+pub use crate::eigen::eigenvalues;
 use crate::error::{check_finite_matrix, Error, Result};
-use nalgebra::{Complex, DMatrix, Schur};
+use nalgebra::{Complex, DMatrix, SVD};
 
 /// A continuous-time linear model. Build with [`LinearModel::new`], which checks shapes.
 #[derive(Debug, Clone, PartialEq)]
@@ -26,148 +27,134 @@ fn shape_of(m: &DMatrix<f64>) -> String {
     format!("({}, {})", m.nrows(), m.ncols())
 }
 
-/// Numerical rank with numpy's default tolerance (`max(sv) * max(rows, cols) * eps`).
-pub fn rank(m: &DMatrix<f64>) -> usize {
-    if m.is_empty() {
-        return 0;
-    }
-    let sv = m.clone().svd(false, false).singular_values;
-    let tol = sv.max() * (m.nrows().max(m.ncols()) as f64) * f64::EPSILON;
-    sv.iter().filter(|&&s| s > tol).count()
-}
-
-/// Balancing as LAPACK's `dgebal` (job 'S', scaling only): `D^-1 M D` with `D` diagonal,
-/// powers of two, so that each row and column have comparable 2-norms. The similarity is
-/// exact in floating point (powers of two only shift exponents) and the eigenvalues are the
-/// same; the QR iteration's backward error, `eps ||M||`, is then measured against a norm
-/// that is no longer dominated by a few entries decades above the rest. Returns the
-/// balanced matrix and the diagonal of `D`.
-pub(crate) fn balance(m: &DMatrix<f64>) -> (DMatrix<f64>, Vec<f64>) {
-    const RADIX: f64 = 2.0;
-    const FACTOR: f64 = 0.95;
-    // dgebal's guards: never scale an entry past the range where it under- or overflows.
-    let sfmin1 = f64::MIN_POSITIVE / (f64::EPSILON / 2.0);
-    let sfmax1 = 1.0 / sfmin1;
-    let sfmin2 = sfmin1 * RADIX;
-    let sfmax2 = 1.0 / sfmin2;
-    let n = m.nrows();
-    let mut a = m.clone();
-    let mut d = vec![1.0; n];
-    // dgebal loops until no row changes; the guards make it terminate, the cap keeps a
-    // pathological matrix from costing more than a few hundred sweeps of O(n^2).
-    for _ in 0..(100 + 10 * n) {
-        let mut changed = false;
-        for i in 0..n {
-            let mut ca = a.column(i).amax();
-            let mut ra = a.row(i).amax();
-            // 2-norms without squaring the entries: a column of 1e305 is not infinite.
-            let mut c = if ca > 0.0 {
-                ca * (a.column(i) / ca).norm()
-            } else {
-                0.0
-            };
-            let mut r = if ra > 0.0 {
-                ra * (a.row(i) / ra).norm()
-            } else {
-                0.0
-            };
-            if c == 0.0 || r == 0.0 || !(c.is_finite() && r.is_finite()) {
-                continue;
-            }
-            let s = c + r;
-            let mut f: f64 = 1.0;
-            let mut g = r / RADIX;
-            while c < g && f.max(c).max(ca) < sfmax2 && r.min(g).min(ra) > sfmin2 {
-                f *= RADIX;
-                c *= RADIX;
-                ca *= RADIX;
-                r /= RADIX;
-                g /= RADIX;
-                ra /= RADIX;
-            }
-            g = c / RADIX;
-            while g >= r && r.max(ra) < sfmax2 && f.min(c).min(g).min(ca) > sfmin2 {
-                f /= RADIX;
-                c /= RADIX;
-                g /= RADIX;
-                ca /= RADIX;
-                r *= RADIX;
-                ra *= RADIX;
-            }
-            if c + r >= FACTOR * s
-                || (f < 1.0 && d[i] < 1.0 && f * d[i] <= sfmin1)
-                || (f > 1.0 && d[i] > 1.0 && d[i] >= sfmax1 / f)
-            {
-                continue;
-            }
-            d[i] *= f;
-            changed = true;
-            a.row_mut(i).scale_mut(1.0 / f);
-            a.column_mut(i).scale_mut(f);
-        }
-        if !changed {
-            break;
-        }
-    }
-    (a, d)
-}
-
-/// Eigenvalues of a square matrix sorted by (real, imaginary) part, so results compare run
-/// to run; `None` if the QR iteration fails or gives non-finite values.
+/// Numerical rank with numpy's default tolerance (`max(sv) * max(rows, cols) * eps`);
+/// `None` if an entry is not finite or the SVD exhausts its iteration bound.
 ///
-/// The matrix is balanced first (`balance`), as LAPACK's `dgeev` and so numpy's `eigvals`
-/// do: a linearization with coefficients many decades apart otherwise stalls nalgebra's
-/// QR iteration (its deflation test compares subdiagonal entries with `eps` times a norm
-/// that the largest entries dominate).
-pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
-    let n = m.nrows();
-    if n == 0 {
-        return Some(Vec::new());
+/// The matrix is first brought to unit size by a power of two (exact, and the rank is
+/// scale-invariant): nalgebra's SVD squares entries, so one of 1e200 gave NaN singular
+/// values and a panic in its sort, and an unbounded iteration on NaN never returned.
+pub fn rank(m: &DMatrix<f64>) -> Option<usize> {
+    if m.is_empty() {
+        return Some(0);
     }
     if !m.iter().all(|v| v.is_finite()) {
         return None;
     }
-    let (mut m, _) = balance(m);
-    // Like dgeev: bring the entries to unit size by a power of two before the iteration,
-    // whose norms and shifts square them (a motor's 1e258 s^-1 pole overflowed there), and
-    // scale the eigenvalues back after; they overflow only if the true ones do.
     let amax = m.amax();
-    let unit = if amax == 0.0 || (1e-150..=1e150).contains(&amax) {
-        1.0
+    if amax == 0.0 {
+        return Some(0);
+    }
+    let unit = m / pow2(amax);
+    let sv = SVD::try_new(
+        unit,
+        false,
+        false,
+        f64::EPSILON,
+        100 * m.nrows().max(m.ncols()) + 1000,
+    )?
+    .singular_values;
+    let tol = sv.max() * (m.nrows().max(m.ncols()) as f64) * f64::EPSILON;
+    Some(sv.iter().filter(|&&s| s > tol).count())
+}
+
+/// A power of two within a factor 2 of `x > 0`, kept a normal number (dividing by it is
+/// exact). Rounding `log2` up could give 2^1024 = inf for entries near `f64::MAX`, and
+/// everything divided by it 0.
+pub(crate) fn pow2(x: f64) -> f64 {
+    2f64.powi((x.log2().floor() as i32).clamp(-1022, 1023))
+}
+
+/// Which Krylov matrix: controllability `[B, AB, ...]` or observability `[C; CA; ...]`.
+#[derive(Clone, Copy)]
+enum Krylov {
+    Ctrb,
+    Obsv,
+}
+
+/// `[B, AB, ..., A^(n-1) B]` side by side, or `[C; CA; ...; C A^(n-1)]` stacked.
+fn krylov(a: &DMatrix<f64>, start: &DMatrix<f64>, kind: Krylov) -> DMatrix<f64> {
+    let n = a.nrows();
+    if let Krylov::Obsv = kind {
+        let p = start.nrows();
+        let mut out = DMatrix::zeros(n * p, n);
+        let mut block = start.clone();
+        for k in 0..n {
+            out.view_mut((k * p, 0), (p, n)).copy_from(&block);
+            block *= a;
+        }
+        out
     } else {
-        2f64.powi(amax.log2().round() as i32)
+        let m = start.ncols();
+        let mut out = DMatrix::zeros(n, n * m);
+        let mut block = start.clone();
+        for k in 0..n {
+            out.view_mut((0, k * m), (n, m)).copy_from(&block);
+            block = a * block;
+        }
+        out
+    }
+}
+
+/// The Krylov matrix of `A / s` and `start / t`, with `s` and `t` powers of two that bring
+/// `A` to norm at most 1 and `start` to unit entries: its k-th block is the unscaled one divided
+/// by `t s^k`, so its rank is the same, and no power of `A` can overflow or underflow.
+fn scaled_krylov(a: &DMatrix<f64>, start: &DMatrix<f64>, kind: Krylov) -> DMatrix<f64> {
+    // ||A||_2 <= n max|a_ij|: two exact divisions, neither of which can overflow.
+    let s = a.amax();
+    let a = if s > 0.0 {
+        a / pow2(s) / pow2(a.nrows() as f64) / 2.0
+    } else {
+        a.clone()
     };
-    if unit != 1.0 {
-        m /= unit;
+    let t = start.amax();
+    let start = if t > 0.0 {
+        start / pow2(t)
+    } else {
+        start.clone()
+    };
+    krylov(&a, &start, kind)
+}
+
+/// The error for a Krylov matrix whose entries overflowed: the powers of `A` did it (the
+/// other factor is finite, as every argument was checked).
+fn check_krylov(
+    out: &DMatrix<f64>,
+    a_name: &str,
+    a: &DMatrix<f64>,
+    other_name: &str,
+    other: &DMatrix<f64>,
+) -> Result<()> {
+    if out.iter().all(|v| v.is_finite()) {
+        return Ok(());
     }
-    let m = &m;
-    // A bounded iteration count: nalgebra's own `complex_eigenvalues()` on a matrix has none.
-    // Its deflation test at eps = machine epsilon can stall on matrices whose eigenvalues
-    // come in +- pairs (an undamped pendulum's); a few ulps more converge.
-    let schur = Schur::try_new(m.clone(), f64::EPSILON, 1000 + 100 * n).or_else(|| {
-        // nalgebra's shifted QR can cycle on structured matrices (an undamped pendulum's
-        // Jacobian off upright: one real and one imaginary pair). The same eigenvalues of a
-        // rotated copy Q' M Q, with Q orthogonal from a fixed scrambled matrix, converge.
-        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
-        let scramble = DMatrix::from_fn(n, n, |_, _| {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        });
-        let q = scramble.qr().q();
-        Schur::try_new(q.transpose() * m * &q, f64::EPSILON, 1000 + 100 * n)
-    })?;
-    let mut e: Vec<_> = schur
-        .complex_eigenvalues()
-        .iter()
-        .map(|z| z * unit)
-        .collect();
-    if e.iter().any(|z| !z.re.is_finite() || !z.im.is_finite()) {
-        return None;
-    }
-    e.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
-    Some(e)
+    Err(Error::invalid(
+        a_name,
+        format!(
+            "a matrix with entries up to {:.6e} ({other_name}'s up to {:.6e})",
+            a.amax(),
+            other.amax()
+        ),
+        &format!(
+            "entries small enough that every power of {a_name} up to n - 1 times \
+             {other_name} is finite in f64 (the rank methods have no such limit)"
+        ),
+    ))
+}
+
+fn tf_overflow(name: &str, m: &DMatrix<f64>, what: &str) -> Error {
+    Error::invalid(
+        name,
+        format!("a matrix with entries up to {:.6e}", m.amax()),
+        &format!("entries small enough that the coefficients of {what} are finite in f64"),
+    )
+}
+
+fn svd_failed(other_name: &str) -> Error {
+    Error::invalid(
+        "A",
+        format!("a matrix whose Krylov matrix with {other_name} has no convergent SVD"),
+        "a matrix whose singular values can be computed",
+    )
 }
 
 impl LinearModel {
@@ -217,37 +204,49 @@ impl LinearModel {
     }
 
     /// The controllability matrix `[B, AB, ..., A^(n-1) B]` (python-control's `ctrb`).
-    pub fn ctrb(&self) -> DMatrix<f64> {
-        let (n, m, _) = self.dims();
-        let mut out = DMatrix::zeros(n, n * m);
-        let mut block = self.b.clone();
-        for k in 0..n {
-            out.view_mut((0, k * m), (n, m)).copy_from(&block);
-            block = &self.a * block;
-        }
-        out
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `A` if a power of `A` times `B` overflows f64
+    /// (`A` of 1e110 with n = 4 does): the matrix cannot be returned, while
+    /// [`LinearModel::ctrb_rank`] still can, as it never forms it.
+    pub fn ctrb(&self) -> Result<DMatrix<f64>> {
+        let out = krylov(&self.a, &self.b, Krylov::Ctrb);
+        check_krylov(&out, "A", &self.a, "B", &self.b)?;
+        Ok(out)
     }
 
     /// The observability matrix `[C; CA; ...; C A^(n-1)]` (python-control's `obsv`).
-    pub fn obsv(&self) -> DMatrix<f64> {
-        let (n, _, p) = self.dims();
-        let mut out = DMatrix::zeros(n * p, n);
-        let mut block = self.c.clone();
-        for k in 0..n {
-            out.view_mut((k * p, 0), (p, n)).copy_from(&block);
-            block *= &self.a;
-        }
-        out
+    ///
+    /// # Errors
+    /// As [`LinearModel::ctrb`], for `C` times powers of `A`.
+    pub fn obsv(&self) -> Result<DMatrix<f64>> {
+        let out = krylov(&self.a, &self.c, Krylov::Obsv);
+        check_krylov(&out, "A", &self.a, "C", &self.c)?;
+        Ok(out)
     }
 
     /// Rank of [`LinearModel::ctrb`]; `n` means controllable.
-    pub fn ctrb_rank(&self) -> usize {
-        rank(&self.ctrb())
+    ///
+    /// Computed on the controllability matrix of `(A / s, B / t)` (`s`, `t` powers of two
+    /// that bring `A` to norm at most 1 and `B` to unit entries), whose k-th block is
+    /// `A^k B / (t s^k)`: the same rank in exact arithmetic, no overflow whatever the scale
+    /// of `A`, and blocks of comparable size, so the rank decision is not dominated by the
+    /// highest power of `A`.
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `A` in the (never observed) case that the SVD
+    /// exhausts its iteration bound.
+    pub fn ctrb_rank(&self) -> Result<usize> {
+        rank(&scaled_krylov(&self.a, &self.b, Krylov::Ctrb)).ok_or_else(|| svd_failed("B"))
     }
 
-    /// Rank of [`LinearModel::obsv`]; `n` means observable.
-    pub fn obsv_rank(&self) -> usize {
-        rank(&self.obsv())
+    /// Rank of [`LinearModel::obsv`]; `n` means observable. Scaled as
+    /// [`LinearModel::ctrb_rank`].
+    ///
+    /// # Errors
+    /// As [`LinearModel::ctrb_rank`].
+    pub fn obsv_rank(&self) -> Result<usize> {
+        rank(&scaled_krylov(&self.a, &self.c, Krylov::Obsv)).ok_or_else(|| svd_failed("C"))
     }
 
     /// The closed loop under `u = r - K x` with the new input `r`:
@@ -277,7 +276,12 @@ impl LinearModel {
     /// `adj(sI - A) = sum_k N_k s^(n-1-k)` with only matrix products, exactly for the small
     /// systems this library builds; for large or badly scaled `A` (n beyond ~10) its
     /// coefficients lose accuracy.
-    pub fn tf(&self) -> TransferFunction {
+    ///
+    /// # Errors
+    /// [`Error::InvalidParameter`] naming `A` if a coefficient of the characteristic
+    /// polynomial overflows f64 (they grow like `|A|^n`: `A` of 1e110 with n = 4), or the
+    /// larger of `B` and `C` (or `D`) if a numerator coefficient does.
+    pub fn tf(&self) -> Result<TransferFunction> {
         let (n, m, p) = self.dims();
         let identity = DMatrix::<f64>::identity(n, n);
         let mut den = vec![0.0; n + 1];
@@ -291,6 +295,9 @@ impl LinearModel {
             adjugate_terms.push(nk);
             nk = an + &identity * ck;
         }
+        if !den.iter().all(|c| c.is_finite()) {
+            return Err(tf_overflow("A", &self.a, "the characteristic polynomial"));
+        }
         let mut num = vec![vec![vec![0.0; n + 1]; m]; p];
         for (k, adj) in adjugate_terms.iter().enumerate() {
             let g = &self.c * adj * &self.b;
@@ -300,6 +307,16 @@ impl LinearModel {
                 }
             }
         }
+        let finite =
+            |num: &Vec<Vec<Vec<f64>>>| num.iter().flatten().flatten().all(|c| c.is_finite());
+        if !finite(&num) {
+            let (name, m) = if self.c.amax() >= self.b.amax() {
+                ("C", &self.c)
+            } else {
+                ("B", &self.b)
+            };
+            return Err(tf_overflow(name, m, "a numerator"));
+        }
         for i in 0..p {
             for j in 0..m {
                 for k in 0..=n {
@@ -307,7 +324,10 @@ impl LinearModel {
                 }
             }
         }
-        TransferFunction { num, den }
+        if !finite(&num) {
+            return Err(tf_overflow("D", &self.d, "a numerator"));
+        }
+        Ok(TransferFunction { num, den })
     }
 }
 
@@ -345,13 +365,13 @@ mod tests {
         for (got, want) in p.iter().zip(want) {
             assert!((got.re - want).abs() < 5e-5 && got.im.abs() < 1e-9, "{p:?}");
         }
-        assert_eq!(lin.ctrb_rank(), 4);
-        assert_eq!(lin.obsv_rank(), 4);
+        assert_eq!(lin.ctrb_rank(), Ok(4));
+        assert_eq!(lin.obsv_rank(), Ok(4));
     }
 
     #[test]
     fn paper_open_loop_transfer_functions() {
-        let tf = paper().tf();
+        let tf = paper().tf().unwrap();
         let den = [1.0, 0.0, -73.575, 0.0, 44.145 * 14.715];
         for (g, w) in tf.den.iter().zip(den) {
             assert!((g - w).abs() < 1e-9, "{:?}", tf.den);
@@ -376,7 +396,7 @@ mod tests {
     #[test]
     fn transfer_function_evaluates_like_the_resolvent() {
         let lin = paper();
-        let tf = lin.tf();
+        let tf = lin.tf().unwrap();
         let s = Complex::new(0.3, 1.7);
         let eval = |c: &[f64]| c.iter().fold(Complex::new(0.0, 0.0), |acc, &x| acc * s + x);
         let ac = lin.a.map(|v| Complex::new(v, 0.0));
@@ -394,30 +414,106 @@ mod tests {
     }
 
     #[test]
-    fn eigenvalues_of_a_structured_matrix_on_which_plain_qr_cycles() {
-        // The undamped pendulum's Jacobian off upright: lambda^2 are the eigenvalues of the
-        // 2x2 block [[a, b], [c, d]], one positive and one negative here.
-        let (a, b, c, d) = (30.0, -12.0, -40.0, 35.0);
-        #[rustfmt::skip]
-        let m = DMatrix::from_row_slice(4, 4, &[
-            0.0, 1.0, 0.0, 0.0,
-            a, 0.0, b, 0.0,
-            0.0, 0.0, 0.0, 1.0,
-            c, 0.0, d, 0.0,
-        ]);
-        let e = eigenvalues(&m).expect("eigenvalues");
-        let (tr, det) = (a + d, a * d - b * c);
-        let disc = (tr * tr / 4.0 - det).sqrt();
-        for mu in [tr / 2.0 + disc, tr / 2.0 - disc] {
-            let root = Complex::new(mu, 0.0).sqrt();
-            for lam in [root, -root] {
-                assert!(
-                    e.iter()
-                        .any(|z| (z - lam).norm() < 1e-9 * (1.0 + lam.norm())),
-                    "{e:?} {lam}"
-                );
+    fn ranks_are_scale_free_and_bounded() {
+        // Issue 9: A * 1e110 overflowed A^3 B and the SVD of the inf-laden matrix never
+        // returned; a C of 1e308 entries did the same for obsv; a full 1e200 A panicked
+        // in nalgebra's SVD (NaN singular values). The ranks are the unscaled ones.
+        let lin = paper();
+        for scale in [1e-300, 1e-110, 1.0, 1e110, 1e300] {
+            let big = LinearModel::new(&lin.a * scale, lin.b.clone(), lin.c.clone(), lin.d.clone())
+                .unwrap();
+            assert_eq!(big.ctrb_rank(), Ok(4), "A * {scale:e}");
+            assert_eq!(big.obsv_rank(), Ok(4), "A * {scale:e}");
+        }
+        let huge_c = LinearModel::new(
+            lin.a.clone(),
+            lin.b.clone(),
+            DMatrix::from_element(2, 4, 1e308),
+            lin.d.clone(),
+        )
+        .unwrap();
+        // Both outputs read the same sum of the states: the rank of one output's.
+        let one_c = LinearModel::new(
+            lin.a.clone(),
+            lin.b.clone(),
+            DMatrix::from_element(1, 4, 1.0),
+            DMatrix::zeros(1, 2),
+        )
+        .unwrap();
+        assert_eq!(huge_c.obsv_rank(), one_c.obsv_rank());
+        assert!(huge_c.obsv_rank().unwrap() >= 1);
+        // A = 1e200 everywhere maps B = ones onto itself: rank 1.
+        let full = LinearModel::new(
+            DMatrix::from_element(3, 3, 1e200),
+            DMatrix::from_element(3, 1, 1.0),
+            DMatrix::identity(3, 3),
+            DMatrix::zeros(3, 1),
+        )
+        .unwrap();
+        assert_eq!(full.ctrb_rank(), Ok(1));
+        assert_eq!(full.obsv_rank(), Ok(3));
+        // An uncontrollable pair stays uncontrollable at any scale.
+        let a = DMatrix::from_row_slice(3, 3, &[1.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0, 3.0]);
+        let b = DMatrix::from_column_slice(3, 1, &[1.0, 1.0, 0.0]);
+        for scale in [1e-200, 1.0, 1e200] {
+            let lin = LinearModel::new(
+                &a * scale,
+                &b * scale,
+                DMatrix::identity(3, 3),
+                DMatrix::zeros(3, 1),
+            )
+            .unwrap();
+            assert_eq!(lin.ctrb_rank(), Ok(2), "{scale:e}");
+        }
+        // Entries at the top of the range: no scale factor may round up to inf.
+        let top = DMatrix::from_row_slice(2, 2, &[f64::MAX, 0.0, 0.0, f64::MAX]);
+        assert_eq!(rank(&top), Some(2));
+        let lin = LinearModel::new(top.clone(), top.clone(), top, DMatrix::zeros(2, 2)).unwrap();
+        assert_eq!((lin.ctrb_rank(), lin.obsv_rank()), (Ok(2), Ok(2)));
+        let e = lin.poles().unwrap();
+        assert!(e.iter().all(|z| z.re == f64::MAX && z.im == 0.0), "{e:?}");
+        assert_eq!(rank(&DMatrix::from_element(2, 2, f64::NAN)), None);
+        assert_eq!(rank(&DMatrix::zeros(2, 3)), Some(0));
+    }
+
+    #[test]
+    fn overflowing_krylov_matrices_and_transfer_functions_are_errors() {
+        let lin = paper();
+        let big =
+            LinearModel::new(&lin.a * 1e110, lin.b.clone(), lin.c.clone(), lin.d.clone()).unwrap();
+        for result in [big.ctrb(), big.obsv()] {
+            match result {
+                Err(Error::InvalidParameter { name, expected, .. }) => {
+                    assert_eq!(name, "A");
+                    assert!(expected.contains("finite"), "{expected}");
+                }
+                other => panic!("{other:?}"),
             }
         }
+        assert_eq!(lin.ctrb().unwrap().ncols(), 8);
+        // The transfer function too: its denominator grows like |A|^4.
+        assert!(matches!(big.tf(), Err(Error::InvalidParameter { ref name, .. }) if name == "A"));
+        let huge_c = LinearModel::new(
+            lin.a.clone(),
+            lin.b.clone(),
+            DMatrix::from_element(2, 4, 1e308),
+            lin.d.clone(),
+        )
+        .unwrap();
+        assert!(
+            matches!(huge_c.tf(), Err(Error::InvalidParameter { ref name, .. }) if name == "C")
+        );
+        let huge_d = LinearModel::new(
+            lin.a.clone(),
+            lin.b.clone(),
+            lin.c.clone(),
+            DMatrix::from_element(2, 2, 1e306),
+        )
+        .unwrap();
+        assert!(
+            matches!(huge_d.tf(), Err(Error::InvalidParameter { ref name, .. }) if name == "D")
+        );
+        assert_eq!(lin.obsv().unwrap().nrows(), 8);
     }
 
     #[test]

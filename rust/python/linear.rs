@@ -157,25 +157,25 @@ impl PyLinear {
     }
     /// The controllability matrix ``[B, A B, ..., A^(n-1) B]``, shape (n, n m).
     fn ctrb<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        mat_to_py(py, &self.inner.ctrb())
+        mat_to_py(py, &self.inner.ctrb().py()?)
     }
     /// The numerical rank of ``ctrb()`` (n: controllable).
-    fn ctrb_rank(&self) -> usize {
-        self.inner.ctrb_rank()
+    fn ctrb_rank(&self) -> PyResult<usize> {
+        self.inner.ctrb_rank().py()
     }
     /// The observability matrix ``[C; C A; ...; C A^(n-1)]``, shape (n p, n).
     fn obsv<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        mat_to_py(py, &self.inner.obsv())
+        mat_to_py(py, &self.inner.obsv().py()?)
     }
     /// The numerical rank of ``obsv()`` (n: observable).
-    fn obsv_rank(&self) -> usize {
-        self.inner.obsv_rank()
+    fn obsv_rank(&self) -> PyResult<usize> {
+        self.inner.obsv_rank().py()
     }
 
     /// ``(num (noutputs, ninputs, n+1), den (n+1,))``, highest power first, over the
     /// characteristic polynomial of A.
     fn tf<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyArray3<f64>>, F64Array1<'py>)> {
-        let tf = self.inner.tf();
+        let tf = self.inner.tf().py()?;
         let (n, m, p) = self.inner.dims();
         let flat: Vec<f64> = tf.num.iter().flatten().flatten().copied().collect();
         let num = PyArray1::from_vec(py, flat).reshape([p, m, n + 1])?;
@@ -289,7 +289,9 @@ pub(crate) fn py_lqr<'py>(
     R: &Bound<'py, PyAny>,
 ) -> PyResult<LqrResult<'py>> {
     let [a, b, q, r] = lqr_args(A, B, Q, R)?;
-    lqr_to_py(py, &lqr::lqr(&a, &b, &q, &r).py()?)
+    // O(n^3) work that touches no Python object: let other threads run meanwhile.
+    let sol = py.detach(|| lqr::lqr(&a, &b, &q, &r));
+    lqr_to_py(py, &sol.py()?)
 }
 
 /// Discrete LQR ``(K, S, E)`` as python-control's ``dlqr``.
@@ -303,7 +305,8 @@ pub(crate) fn py_dlqr<'py>(
     R: &Bound<'py, PyAny>,
 ) -> PyResult<LqrResult<'py>> {
     let [a, b, q, r] = lqr_args(A, B, Q, R)?;
-    lqr_to_py(py, &lqr::dlqr(&a, &b, &q, &r).py()?)
+    let sol = py.detach(|| lqr::dlqr(&a, &b, &q, &r));
+    lqr_to_py(py, &sol.py()?)
 }
 
 /// Zero-order-hold discretization ``(Ad, Bd)``.
