@@ -36,6 +36,7 @@ pub mod motor;
 pub mod pid;
 pub mod plant;
 pub mod pool;
+pub mod record;
 mod schur;
 pub mod sim;
 pub mod summary;

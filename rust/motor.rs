@@ -300,7 +300,7 @@ pub fn step_response(
     }
     check_positive("dt", dt)?;
     let n = (t_end / dt).round() as usize;
-    if n > crate::sim::MAX_SAMPLES {
+    if n > crate::record::MAX_SAMPLES {
         return Err(Error::invalid(
             "dt",
             dt,
