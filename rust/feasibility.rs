@@ -119,7 +119,7 @@ pub fn holds_with(
 ) -> Result<(bool, State, Status)> {
     check_positive("n", n)?;
     let motors = [motor.with_gear(n)?; 2];
-    let design = model.with_motors(&motors)?;
+    let design = crate::plant::fold_motors(model, &motors)?;
     let lin = linearize(&design, &State::zeros(), None, InputKind::Joint)?;
     let q = DMatrix::from_diagonal(&DVector::from_column_slice(&test.q));
     let r = DMatrix::from_diagonal(&DVector::from_column_slice(&test.r));
@@ -246,7 +246,7 @@ mod tests {
         let arm = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
         let motors = [Motor::paper().with_gear(30.0).unwrap(); 2];
         let lin = linearize(
-            &arm.with_motors(&motors).unwrap(),
+            &crate::plant::fold_motors(&arm, &motors).unwrap(),
             &State::zeros(),
             None,
             InputKind::Joint,

@@ -252,7 +252,7 @@ const MIN_RELATIVE_DET: f64 = 1e-10;
 /// `c` in `[-1, 1]`: with `off = |p3| + |p6|`, `1 - off^2 / (p1 p2) >= MIN_RELATIVE_DET`.
 /// Scale-free: whether `p1 p2` itself is representable is [`check_det_range`]'s question,
 /// asked after this one (a singular matrix is singular in any units).
-fn check_mass_matrix(p1: f64, p2: f64, off: f64) -> Result<()> {
+pub(crate) fn check_mass_matrix(p1: f64, p2: f64, off: f64) -> Result<()> {
     // As 1 - (off/p1)(off/p2): p1 p2 itself under- or overflows for extreme units.
     let rel_det = 1.0 - (off / p1) * (off / p2);
     if rel_det.is_nan() || rel_det < MIN_RELATIVE_DET {
@@ -646,49 +646,26 @@ impl Model {
         Ok(Model { b1, b2, ..*self })
     }
 
-    /// The links with two motors folded in: the reflected rotor inertias `J n^2` enter the
-    /// mass matrix on the joint rates (`w1 = a1'`, `w2 = a2' - a1'`), the reflected rotor
-    /// frictions `B n^2` add to the joint frictions.
-    pub fn with_motors(&self, motors: &[crate::motor::Motor; 2]) -> Result<Self> {
-        for m in motors {
-            m.validate()?;
+    /// The model as eight numbers `[p1, p2, p3, p4, p5, b1, b2, p6]` (`p6`: the constant
+    /// off-diagonal mass term, nonzero once motors are folded in), for shipping it to other
+    /// processes; [`Model::from_params`] rebuilds it exactly (without its link lengths, which
+    /// the dynamics do not use).
+    pub fn params(&self) -> [f64; 8] {
+        [
+            self.p1, self.p2, self.p3, self.p4, self.p5, self.b1, self.b2, self.p6,
+        ]
+    }
+
+    /// The model of [`Model::params`], validated as [`Model::from_coefficients`] validates,
+    /// with the mass matrix `[[p1, p3 c + p6], [p3 c + p6, p2]]` checked by the same rule.
+    pub fn from_params(p: &[f64; 8]) -> Result<Self> {
+        let [p1, p2, p3, p4, p5, b1, b2, p6] = *p;
+        if !p6.is_finite() {
+            return Err(Error::invalid("p6", p6, "a finite number"));
         }
-        let (d1, d2) = (motors[0].reflected_inertia(), motors[1].reflected_inertia());
-        // E^T diag(d1, d2) E with E = [[1, 0], [-1, 1]] mapping a' to joint rates.
-        let m = Model {
-            p1: self.p1 + d1 + d2,
-            p2: self.p2 + d2,
-            p6: self.p6 - d2,
-            b1: self.b1 + motors[0].reflected_friction(),
-            b2: self.b2 + motors[1].reflected_friction(),
-            ..*self
-        };
-        // Reflected terms grow as n^2 (the determinant as n^4): a gear ratio that overflows
-        // one of them is named, with the ratio below which every one stays finite.
-        let folded = [m.p1, m.p2, m.p1 * m.p2, m.b1, m.b2];
-        if folded.iter().any(|v| !v.is_finite()) {
-            let (j, b) = (motors[0].j + motors[1].j, motors[0].b.max(motors[1].b));
-            let max = f64::MAX.log2();
-            let mut bound_log = (max - j.log2() - motors[0].j.max(motors[1].j).log2()) / 4.0;
-            bound_log = bound_log.min((max - j.log2()) / 2.0);
-            if b > 0.0 {
-                bound_log = bound_log.min((max - b.log2()) / 2.0);
-            }
-            let n = motors[0].n.max(motors[1].n);
-            return Err(Error::invalid(
-                "n",
-                n,
-                &format!(
-                    "a gear ratio small enough that the reflected inertia and friction (J n^2, \
-                     B n^2) and the folded mass matrix's determinant stay finite: below about \
-                     {:.3e}",
-                    bound_log.exp2()
-                ),
-            ));
-        }
-        // Positive definite in exact arithmetic; a rotor inertia far above the links' leaves
-        // it singular in floating point.
-        check_mass_matrix(m.p1, m.p2, m.p3.abs() + m.p6.abs())?;
+        let mut m = Model::from_coefficients(p1, p2, p3, p4, p5, b1, b2)?;
+        check_mass_matrix(p1, p2, p3.abs() + p6.abs())?;
+        m.p6 = p6;
         Ok(m)
     }
 
@@ -1117,21 +1094,6 @@ mod tests {
         );
         let b = stated_bound(&e);
         assert!(Model::from_links(&LinkParams { l1: 0.999 * b, ..p }).is_ok());
-        // Folding motors: a gear ratio whose J n^2 overflows the determinant is named `n`,
-        // with a bound under which the fold works.
-        let arm = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
-        let mot = crate::motor::Motor::maxon_re25_gp32a();
-        let e = arm
-            .with_motors(&[mot.with_gear(1e150).unwrap(); 2])
-            .unwrap_err();
-        assert!(
-            matches!(&e, Error::InvalidParameter { name, .. } if name == "n"),
-            "{e}"
-        );
-        let b = stated_bound(&e);
-        assert!(arm
-            .with_motors(&[mot.with_gear(0.9 * b).unwrap(); 2])
-            .is_ok());
     }
 
     #[test]

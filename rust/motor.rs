@@ -7,7 +7,7 @@
 //! joint torque = n km i - J n^2 w' - B n^2 w
 //! ```
 //! The reflected rotor inertia `J n^2` and friction `B n^2` are folded into the link model
-//! ([`Model::with_motors`](crate::model::Model::with_motors)); the currents are plant states
+//! ([`fold_motors`](crate::plant::fold_motors)); the currents are plant states
 //! integrated by the same RK4 as the links. The rotor's own absolute rotation (the link's
 //! rate added to `n w` for motor 2) is neglected, as usual: it is `1/n` of the reflected term.
 

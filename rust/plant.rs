@@ -5,9 +5,10 @@
 //! or motor voltages) and says which torque that command delivers, so that saturation
 //! downstream is visible to the controller's anti-windup.
 
+use crate::error::{Error, Result};
 use crate::integrate::rk4_step_limit;
 use crate::linear::eigenvalues;
-use crate::model::{InputKind, Model, State, Vec2};
+use crate::model::{check_mass_matrix, InputKind, Model, State, Vec2};
 use crate::motor::Motor;
 use nalgebra::{DMatrix, SVector};
 
@@ -79,7 +80,7 @@ impl MotorPlant {
     /// `links` are the bare links; the motors' reflected inertia and friction are added.
     pub fn new(links: &Model, motors: [Motor; 2]) -> crate::Result<Self> {
         Ok(MotorPlant {
-            model: links.with_motors(&motors)?,
+            model: fold_motors(links, &motors)?,
             motors,
         })
     }
@@ -125,6 +126,53 @@ impl Plant<6> for MotorPlant {
     fn links(&self) -> &Model {
         &self.model
     }
+}
+
+/// `links` with two motors folded in: the reflected rotor inertias `J n^2` enter the
+/// mass matrix on the joint rates (`w1 = a1'`, `w2 = a2' - a1'`), the reflected rotor
+/// frictions `B n^2` add to the joint frictions. Folding is the plant's job: the link model
+/// never sees an actuator.
+pub fn fold_motors(links: &Model, motors: &[Motor; 2]) -> Result<Model> {
+    for m in motors {
+        m.validate()?;
+    }
+    let (d1, d2) = (motors[0].reflected_inertia(), motors[1].reflected_inertia());
+    // E^T diag(d1, d2) E with E = [[1, 0], [-1, 1]] mapping a' to joint rates.
+    let m = Model {
+        p1: links.p1 + d1 + d2,
+        p2: links.p2 + d2,
+        p6: links.p6 - d2,
+        b1: links.b1 + motors[0].reflected_friction(),
+        b2: links.b2 + motors[1].reflected_friction(),
+        ..*links
+    };
+    // Reflected terms grow as n^2 (the determinant as n^4): a gear ratio that overflows
+    // one of them is named, with the ratio below which every one stays finite.
+    let folded = [m.p1, m.p2, m.p1 * m.p2, m.b1, m.b2];
+    if folded.iter().any(|v| !v.is_finite()) {
+        let (j, b) = (motors[0].j + motors[1].j, motors[0].b.max(motors[1].b));
+        let max = f64::MAX.log2();
+        let mut bound_log = (max - j.log2() - motors[0].j.max(motors[1].j).log2()) / 4.0;
+        bound_log = bound_log.min((max - j.log2()) / 2.0);
+        if b > 0.0 {
+            bound_log = bound_log.min((max - b.log2()) / 2.0);
+        }
+        let n = motors[0].n.max(motors[1].n);
+        return Err(Error::invalid(
+            "n",
+            n,
+            &format!(
+                "a gear ratio small enough that the reflected inertia and friction (J n^2, \
+                 B n^2) and the folded mass matrix's determinant stay finite: below about \
+                 {:.3e}",
+                bound_log.exp2()
+            ),
+        ));
+    }
+    // Positive definite in exact arithmetic; a rotor inertia far above the links' leaves
+    // it singular in floating point.
+    check_mass_matrix(m.p1, m.p2, m.p3.abs() + m.p6.abs())?;
+    Ok(m)
 }
 
 /// The largest RK4 step that is stable for the plant's own modes at state `x` under
@@ -190,5 +238,24 @@ mod tests {
         let x = State::new(0.1, 0.0, 0.0, 0.0);
         let h = max_stable_step(&p, &x, &Vec2::new(f64::MAX, 0.0));
         assert_eq!(h, f64::INFINITY);
+    }
+
+    #[test]
+    fn a_gear_ratio_that_overflows_the_fold_is_named_with_its_bound() {
+        // Folding motors: a gear ratio whose J n^2 overflows the determinant is named `n`,
+        // with a bound under which the fold works.
+        let arm = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
+        let mot = Motor::maxon_re25_gp32a();
+        let e = fold_motors(&arm, &[mot.with_gear(1e150).unwrap(); 2]).unwrap_err();
+        assert!(
+            matches!(&e, Error::InvalidParameter { name, .. } if name == "n"),
+            "{e}"
+        );
+        let Error::InvalidParameter { expected, .. } = &e else {
+            unreachable!()
+        };
+        let tail = expected.split("below about ").nth(1).expect("a bound");
+        let b: f64 = tail.split(' ').next().unwrap().parse().unwrap();
+        assert!(fold_motors(&arm, &[mot.with_gear(0.9 * b).unwrap(); 2]).is_ok());
     }
 }

@@ -889,7 +889,7 @@ fn element_name<T>(s: &Swept<T>, i: usize) -> String {
 
 /// The LQR gain `lqr(A, B, diag(q), diag(r))` of the linearization of `model` at `x_ref`
 /// (gravity-holding input), with `motors` folded in when given: what a user does by hand
-/// with `model.with_motors(motors).linearize(x_ref, input=input)` and `dip.lqr`.
+/// with `model.with_motors(motors).linearize(x_ref, input=input)` and `dip.lqr` in Python.
 pub fn design_lqr(
     model: &Model,
     motors: Option<&[Motor; 2]>,
@@ -899,7 +899,7 @@ pub fn design_lqr(
     r: [f64; 2],
 ) -> Result<Matrix2x4<f64>> {
     let design = match motors {
-        Some(m) => model.with_motors(m)?,
+        Some(m) => crate::plant::fold_motors(model, m)?,
         None => *model,
     };
     let lin = linearize(&design, x_ref, None, input)?;
@@ -907,38 +907,6 @@ pub fn design_lqr(
     let r = DMatrix::from_diagonal(&DVector::from_column_slice(&r));
     let k = lqr(&lin.a, &lin.b, &q, &r)?.k;
     Ok(Matrix2x4::from_iterator(k.iter().copied()))
-}
-
-/// A model as eight numbers `[p1, p2, p3, p4, p5, b1, b2, p6]` (`p6`: the constant
-/// off-diagonal mass term, nonzero once motors are folded in), for shipping a batch to
-/// other processes; [`model_from_params`] rebuilds it exactly (without its link lengths,
-/// which the dynamics do not use).
-pub fn model_params(m: &Model) -> [f64; 8] {
-    [m.p1, m.p2, m.p3, m.p4, m.p5, m.b1, m.b2, m.p6]
-}
-
-/// The model of [`model_params`], validated: the coefficients as in
-/// [`Model::from_coefficients`], and a mass matrix `[[p1, p3 c + p6], [p3 c + p6, p2]]` that
-/// is positive definite for every `c` in `[-1, 1]`.
-pub fn model_from_params(p: &[f64; 8]) -> Result<Model> {
-    let [p1, p2, p3, p4, p5, b1, b2, p6] = *p;
-    let mut m = Model::from_coefficients(p1, p2, p3, p4, p5, b1, b2)?;
-    if p6 != 0.0 {
-        if !p6.is_finite() {
-            return Err(Error::invalid("p6", p6, "a finite number"));
-        }
-        let off = p3.abs() + p6.abs();
-        let rel_det = 1.0 - (off / p1) * (off / p2);
-        if rel_det.is_nan() || rel_det < 1e-10 {
-            return Err(Error::MassMatrixNotPositiveDefinite {
-                reason: format!(
-                    "p1 p2 - (|p3| + |p6|)^2 is not > 0 (p1 = {p1}, p2 = {p2}, p3 = {p3}, p6 = {p6})"
-                ),
-            });
-        }
-        m.p6 = p6;
-    }
-    Ok(m)
 }
 
 #[cfg(test)]
@@ -1351,18 +1319,22 @@ mod tests {
     fn model_params_round_trip_exactly() {
         let motors = [Motor::maxon_re25_gp32a(); 2];
         let arm = Model::uniform_rods(0.7, 0.3, 1.1, 0.9).unwrap();
-        for m in [Model::paper(), arm, arm.with_motors(&motors).unwrap()] {
-            let back = model_from_params(&model_params(&m)).unwrap();
-            assert_eq!(model_params(&back), model_params(&m));
+        for m in [
+            Model::paper(),
+            arm,
+            crate::plant::fold_motors(&arm, &motors).unwrap(),
+        ] {
+            let back = Model::from_params(&m.params()).unwrap();
+            assert_eq!(back.params(), m.params());
             let x = State::new(0.3, -0.2, 0.1, 0.4);
             assert_eq!(
                 back.deriv(&x, Vec2::new(0.1, 0.2)),
                 m.deriv(&x, Vec2::new(0.1, 0.2))
             );
         }
-        let mut bad = model_params(&Model::paper());
+        let mut bad = Model::paper().params();
         bad[7] = 1.0;
-        assert!(model_from_params(&bad).is_err());
+        assert!(Model::from_params(&bad).is_err());
     }
 
     #[test]

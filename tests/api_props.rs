@@ -25,6 +25,7 @@ use dip::lqr::{dlqr, lqr};
 use dip::model::{InputKind, LinkParams, Model, State, Vec2};
 use dip::motor::{step_response, Motor};
 use dip::pid::Pid;
+use dip::plant::fold_motors;
 use dip::sim::{simulate, SimConfig, Status};
 use nalgebra::{DMatrix, Matrix2x4};
 use proptest::prelude::*;
@@ -320,7 +321,7 @@ fn models() -> impl Strategy<Value = Model> + Clone {
             }),
         motors().prop_map(|m| {
             let rods = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
-            rods.with_motors(&m).unwrap_or(rods)
+            fold_motors(&rods, &m).unwrap_or(rods)
         }),
     ]
 }
@@ -455,11 +456,11 @@ fn model_construction() {
 #[test]
 fn with_motors_keeps_the_model_usable() {
     check(
-        "Model::with_motors",
+        "plant::fold_motors",
         (models(), motors()),
         |tally, (model, m)| {
             let input = format!("{model:?} with {m:?}");
-            let r = model.with_motors(&m);
+            let r = fold_motors(&model, &m);
             count(tally, &r);
             if let Ok(folded) = r {
                 let x = State::new(0.1, 0.0, -0.2, 0.0);
@@ -1061,7 +1062,7 @@ fn joint2_heavy_motors() -> [Motor; 2] {
 #[test]
 fn fault_with_motors_singular_mass_matrix() {
     let rods = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
-    let Ok(folded) = rods.with_motors(&joint2_heavy_motors()) else {
+    let Ok(folded) = fold_motors(&rods, &joint2_heavy_motors()) else {
         return; // the fix
     };
     let x = State::new(0.1, 0.0, 0.0, 0.0);

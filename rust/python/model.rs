@@ -6,7 +6,6 @@ use super::value::{hash_floats, short_float};
 use crate::error::check_nonneg;
 use crate::linearize;
 use crate::model::{LinkParams, Model as RsModel, State, Vec2};
-use crate::sweep::{model_from_params, model_params};
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
@@ -52,7 +51,7 @@ pub struct PyModel {
 
 impl Hash for PyModel {
     fn hash<H: Hasher>(&self, state: &mut H) {
-        hash_floats(state, model_params(&self.inner));
+        hash_floats(state, self.inner.params());
         let lengths = self.inner.lengths();
         lengths.is_some().hash(state);
         hash_floats(state, lengths.into_iter().flat_map(|(l1, l2)| [l1, l2]));
@@ -164,7 +163,7 @@ impl PyModel {
     fn with_motors(&self, motors: &Bound<'_, PyAny>) -> PyResult<Self> {
         let motors = super::actuators::motor_pair(motors)?;
         Ok(PyModel {
-            inner: self.inner.with_motors(&motors).py()?,
+            inner: crate::plant::fold_motors(&self.inner, &motors).py()?,
             label: format!("{}.with_motors(...)", self.label),
         })
     }
@@ -332,7 +331,7 @@ impl PyModel {
     /// every model is.
     #[staticmethod]
     fn _from_state(label: String, params: [f64; 8], lengths: Option<(f64, f64)>) -> PyResult<Self> {
-        let mut inner = model_from_params(&params).py()?;
+        let mut inner = RsModel::from_params(&params).py()?;
         if let Some((l1, l2)) = lengths {
             check_nonneg("l1", l1).py()?;
             check_nonneg("l2", l2).py()?;
@@ -350,7 +349,7 @@ impl PyModel {
         let rebuild = py.get_type::<PyModel>().getattr("_from_state")?;
         let state = (
             self.label.clone(),
-            model_params(&self.inner),
+            self.inner.params(),
             self.inner.lengths(),
         );
         Ok((rebuild, state))

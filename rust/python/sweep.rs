@@ -20,9 +20,7 @@ use crate::motor::Motor;
 use crate::pid::Pid;
 use crate::sim::SimConfig;
 use crate::summary::Outcome;
-use crate::sweep::{
-    model_from_params, model_params, shape_text, Batch, BatchSpec, Links, RunError, Simd, Swept,
-};
+use crate::sweep::{shape_text, Batch, BatchSpec, Links, RunError, Simd, Swept};
 use nalgebra::Matrix2x4;
 use numpy::{
     Element, IxDyn, PyArray1, PyArrayDyn, PyArrayMethods, PyReadwriteArray, PyUntypedArrayMethods,
@@ -168,7 +166,7 @@ fn swept_models(obj: &Bound<'_, PyAny>) -> PyResult<Swept<Model>> {
             .iter()
             .map(|p| {
                 let p: [f64; 8] = p.as_slice().try_into().expect("8 values");
-                model_from_params(&p)
+                crate::model::Model::from_params(&p)
             })
             .collect::<crate::Result<Vec<_>>>()
             .py()?;
@@ -434,7 +432,7 @@ fn spec_dict<'py>(py: Python<'py>, batch: &Batch) -> PyResult<Bound<'py, PyDict>
         }
     }
     match &spec.links {
-        Links::Models(m) => put_swept(py, &d, m, &[8], |m| model_params(m).to_vec())?,
+        Links::Models(m) => put_swept(py, &d, m, &[8], |m| m.params().to_vec())?,
         Links::UniformRods { m1, m2, l1, l2 } => {
             for s in [m1, m2, l1, l2] {
                 put_swept(py, &d, s, &[], |v| vec![*v])?;
