@@ -54,17 +54,54 @@ pub type Result<T> = std::result::Result<T, Error>;
 impl Error {
     pub(crate) fn invalid(name: &str, value: impl fmt::Display, expected: &str) -> Self {
         let mut value = value.to_string();
-        // f64's Display writes 1e300 as 301 digits and 1e-16 as 0.0000000000000001: numbers
-        // outside Python's plain range (1e-4 <= |v| < 1e16) in exponent form, as Python would.
+        // Only a finite number is reformatted: a text such as "1e+400" (a Python int beyond
+        // the float range) parses as inf and must stay as written.
         if let Ok(v) = value.parse::<f64>() {
-            if v != 0.0 && v.is_finite() && !(1e-4..1e16).contains(&v.abs()) {
-                value = format!("{v:e}");
+            if v.is_finite() && v != 0.0 && !(1e-4..1e16).contains(&v.abs()) {
+                value = number_text(v);
             }
         }
         Error::InvalidParameter {
             name: name.to_owned(),
             value,
             expected: expected.to_owned(),
+        }
+    }
+
+    /// This error of a matrix built from a caller's diagonal (`Q = diag(q)`), told in the
+    /// caller's terms: `inner` renamed `outer` (`Q` -> `q`, `Q[2, 2]` -> `q[2]`), and the
+    /// diagonal shown instead of the matrix the caller never wrote.
+    pub(crate) fn for_diagonal(self, inner: &str, outer: &str, diag: &[f64]) -> Self {
+        match self {
+            Error::InvalidParameter {
+                name,
+                value,
+                expected,
+            } => {
+                let (name, value) = if name == inner {
+                    let shown: Vec<String> = diag.iter().map(|&v| number_text(v)).collect();
+                    (outer.to_owned(), format!("[{}]", shown.join(", ")))
+                } else if let Some(i) = diagonal_index(&name, inner) {
+                    (format!("{outer}[{i}]"), value)
+                } else {
+                    (name, value)
+                };
+                Error::InvalidParameter {
+                    name,
+                    value,
+                    expected,
+                }
+            }
+            Error::DimensionMismatch {
+                name,
+                expected,
+                got,
+            } if name == inner => Error::DimensionMismatch {
+                name: outer.to_owned(),
+                expected,
+                got,
+            },
+            e => e,
         }
     }
 
@@ -75,6 +112,28 @@ impl Error {
             got: got.to_string(),
         }
     }
+}
+
+/// `v` as Python would print it: f64's Display writes 1e300 as 301 digits and 1e-16 as
+/// 0.0000000000000001, so numbers outside Python's plain range (1e-4 <= |v| < 1e16) are in
+/// exponent form.
+fn number_text(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e16).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
+/// `i` when `name` is `{inner}[i, i]`, an entry on the diagonal.
+fn diagonal_index(name: &str, inner: &str) -> Option<usize> {
+    let index = name
+        .strip_prefix(inner)?
+        .strip_prefix('[')?
+        .strip_suffix(']')?;
+    let (i, j) = index.split_once(", ")?;
+    let (i, j) = (i.parse::<usize>().ok()?, j.parse::<usize>().ok()?);
+    (i == j).then_some(i)
 }
 
 /// Checks that `value` is finite and `>= 0`.

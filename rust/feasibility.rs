@@ -7,7 +7,7 @@
 //! (reflected inertia `J n^2` and friction `B n^2` change with `n`), runs the nonlinear loop
 //! with the currents and the supply limit, and calls the arm held when the run settles.
 
-use crate::error::{check_positive, Error, Result};
+use crate::error::{check_finite, check_nonneg, check_positive, Error, Result};
 use crate::linearize::linearize;
 use crate::lqr::lqr;
 use crate::model::{InputKind, Model, State, Vec2};
@@ -97,6 +97,32 @@ impl Default for HoldTest {
     }
 }
 
+impl HoldTest {
+    /// Checks every field, naming it: `x0` finite, `t_end`, `dt`, `control_dt`,
+    /// `settle_tol` and `angle_limit` finite and `> 0`, `q[i]` finite and `>= 0`, `r[i]`
+    /// finite and `> 0` (a held arm is one that ends within `settle_tol`, so a tolerance of
+    /// 0 or below would make every run fail, not test anything).
+    pub fn validate(&self) -> Result<()> {
+        check_finite("x0", self.x0.as_slice())?;
+        for (name, v) in [
+            ("t_end", self.t_end),
+            ("dt", self.dt),
+            ("control_dt", self.control_dt),
+            ("settle_tol", self.settle_tol),
+            ("angle_limit", self.angle_limit),
+        ] {
+            check_positive(name, v)?;
+        }
+        for (i, &v) in self.q.iter().enumerate() {
+            check_nonneg(&format!("q[{i}]"), v)?;
+        }
+        for (i, &v) in self.r.iter().enumerate() {
+            check_positive(&format!("r[{i}]"), v)?;
+        }
+        Ok(())
+    }
+}
+
 /// One run of `test` with both motors at gear ratio `n`: whether the arm is held, and the run's
 /// final state and status.
 pub fn holds(
@@ -118,12 +144,18 @@ pub fn holds_with(
     stop: &mut dyn FnMut() -> bool,
 ) -> Result<(bool, State, Status)> {
     check_positive("n", n)?;
+    test.validate()?;
     let motors = [motor.with_gear(n)?; 2];
     let design = model.with_motors(&motors)?;
     let lin = linearize(&design, &State::zeros(), None, InputKind::Joint)?;
     let q = DMatrix::from_diagonal(&DVector::from_column_slice(&test.q));
     let r = DMatrix::from_diagonal(&DVector::from_column_slice(&test.r));
-    let k = lqr(&lin.a, &lin.b, &q, &r)?.k;
+    let k = lqr(&lin.a, &lin.b, &q, &r)
+        .map_err(|e| {
+            e.for_diagonal("Q", "q", &test.q)
+                .for_diagonal("R", "r", &test.r)
+        })?
+        .k;
     let mut cfg = SimConfig::new(test.t_end, test.dt);
     cfg.k = Some(Matrix2x4::from_iterator(k.iter().copied()));
     cfg.control_dt = Some(test.control_dt);
@@ -185,6 +217,7 @@ pub fn min_gear_ratio_with(
 ) -> Result<Option<f64>> {
     check_positive("n_lo", n_lo)?;
     check_search_tol(tol)?;
+    test.validate()?;
     if !(n_hi.is_finite() && n_hi > n_lo) {
         return Err(Error::invalid(
             "n_hi",
@@ -296,5 +329,76 @@ mod tests {
         let m = Motor::maxon_re25_gp32a();
         assert!(holds(&arm, &m, m.n, &test).unwrap().0);
         assert!(!holds(&arm, &m, 2.0, &test).unwrap().0);
+    }
+
+    #[test]
+    fn every_hold_test_field_is_checked_by_name() {
+        let ok = HoldTest::default();
+        ok.validate().unwrap();
+        let cases: [(&str, HoldTest); 5] = [
+            (
+                "settle_tol",
+                HoldTest {
+                    settle_tol: -1.0,
+                    ..ok
+                },
+            ),
+            (
+                "angle_limit",
+                HoldTest {
+                    angle_limit: 0.0,
+                    ..ok
+                },
+            ),
+            (
+                "x0[2]",
+                HoldTest {
+                    x0: State::new(0.0, 0.0, f64::NAN, 0.0),
+                    ..ok
+                },
+            ),
+            (
+                "q[3]",
+                HoldTest {
+                    q: [1.0, 0.0, 1.0, -1.0],
+                    ..ok
+                },
+            ),
+            (
+                "r[1]",
+                HoldTest {
+                    r: [1.0, 0.0],
+                    ..ok
+                },
+            ),
+        ];
+        let (arm, m) = (Model::paper(), Motor::maxon_re25_gp32a());
+        for (want, test) in cases {
+            for e in [
+                test.validate().unwrap_err(),
+                holds(&arm, &m, 10.0, &test).unwrap_err(),
+                min_gear_ratio(&arm, &m, &test, 1.0, 10.0, 0.01).unwrap_err(),
+            ] {
+                assert!(
+                    matches!(&e, Error::InvalidParameter { name, .. } if name == want),
+                    "{e}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn weights_too_large_are_named_as_passed() {
+        let test = HoldTest {
+            r: [1e300, 1e300],
+            ..HoldTest::default()
+        };
+        let e = holds(&Model::paper(), &Motor::maxon_re25_gp32a(), 10.0, &test).unwrap_err();
+        match e {
+            Error::InvalidParameter { name, value, .. } => {
+                assert_eq!((name.as_str(), value.as_str()), ("r", "[1e300, 1e300]"))
+            }
+            other => panic!("{other}"),
+        }
     }
 }

@@ -73,12 +73,38 @@ impl InputKind {
         }
     }
 
+    /// [`to_generalized`](Self::to_generalized) of a caller's input `name`, refused when an
+    /// entry is not finite or the result overflows (`[-1e308, 1e308]` has no finite
+    /// `t1 - t2`): the conversion a caller asks for by name, not the one inside a step.
+    pub fn to_generalized_checked(self, u: Vec2, name: &str) -> Result<Vec2> {
+        checked_conversion(u, self.to_generalized(u), name)
+    }
+
+    /// [`from_generalized`](Self::from_generalized), refused as in
+    /// [`to_generalized_checked`](Self::to_generalized_checked).
+    pub fn from_generalized_checked(self, m: Vec2, name: &str) -> Result<Vec2> {
+        checked_conversion(m, self.from_generalized(m), name)
+    }
+
     /// `T` with `M = T u`: the input matrix of this kind is `B_generalized * T`.
     pub fn to_generalized_matrix(self) -> Matrix2<f64> {
         match self {
             InputKind::Generalized => Matrix2::identity(),
             InputKind::Joint => Matrix2::new(1.0, -1.0, 0.0, 1.0),
         }
+    }
+}
+
+fn checked_conversion(input: Vec2, out: Vec2, name: &str) -> Result<Vec2> {
+    check_finite(name, input.as_slice())?;
+    if out.iter().all(|v| v.is_finite()) {
+        Ok(out)
+    } else {
+        Err(Error::invalid(
+            name,
+            format!("[{:e}, {:e}]", input[0], input[1]),
+            "torques whose converted sum or difference is finite (|value| < 1.8e308)",
+        ))
     }
 }
 
@@ -1147,5 +1173,29 @@ mod tests {
         let de = (m.energy(&(x + dx * h)) - m.energy(&(x - dx * h))) / (2.0 * h);
         let power = u[0] * x[1] + u[1] * x[3] - m.friction_power(&x).unwrap();
         assert!((de - power).abs() < 1e-7, "{de} vs {power}");
+    }
+
+    #[test]
+    fn checked_torque_conversions_refuse_overflow() {
+        let j = InputKind::Joint;
+        let e = j
+            .from_generalized_checked(Vec2::new(1e308, 1e308), "m")
+            .unwrap_err();
+        assert!(
+            matches!(e, Error::InvalidParameter { ref name, .. } if name == "m"),
+            "{e}"
+        );
+        let e = j
+            .to_generalized_checked(Vec2::new(-1e308, 1e308), "u")
+            .unwrap_err();
+        assert!(
+            matches!(e, Error::InvalidParameter { ref name, .. } if name == "u"),
+            "{e}"
+        );
+        let u = Vec2::new(0.3, -0.2);
+        assert_eq!(
+            j.to_generalized_checked(u, "u").unwrap(),
+            j.to_generalized(u)
+        );
     }
 }

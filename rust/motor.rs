@@ -196,6 +196,27 @@ impl Motor {
         (v, self.n * self.km * (v - emf) / self.r)
     }
 
+    /// [`voltage_for`](Self::voltage_for) for a caller's values: `torque` and `w` finite,
+    /// and `w` small enough that the back-EMF `kb n w` (hence the delivered torque) is finite.
+    pub fn voltage_for_checked(&self, torque: f64, w: f64) -> Result<(f64, f64)> {
+        if !torque.is_finite() {
+            return Err(Error::invalid("torque", torque, "a finite torque, N m"));
+        }
+        if !w.is_finite() {
+            return Err(Error::invalid("w", w, "a finite rotor speed, rad/s"));
+        }
+        let (v, t) = self.voltage_for(torque, w);
+        if !(v.is_finite() && t.is_finite()) {
+            let bound = f64::MAX / (self.kb * self.n).max(f64::MIN_POSITIVE);
+            return Err(Error::invalid(
+                "w",
+                w,
+                &format!("|w| < {bound:e} rad/s (a finite back-EMF kb n w)"),
+            ));
+        }
+        Ok((v, t))
+    }
+
     /// The motor of the source paper, with the values its printed transfer function needs.
     ///
     /// The paper prints `L = 0.000121 H`, `km = 0.00449 N m/A`, `kb = 0.00448 V s/rad`,
@@ -485,5 +506,21 @@ mod tests {
             name(Motor::new(1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 0.0)),
             "v_max"
         );
+    }
+
+    #[test]
+    fn voltage_for_checked_names_what_overflows() {
+        let m = Motor::maxon_re25_gp32a();
+        assert_eq!(
+            m.voltage_for_checked(0.5, 1.0).unwrap(),
+            m.voltage_for(0.5, 1.0)
+        );
+        let name = |r: Result<(f64, f64)>| match r {
+            Err(Error::InvalidParameter { name, .. }) => name,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(name(m.voltage_for_checked(f64::NAN, 0.0)), "torque");
+        assert_eq!(name(m.voltage_for_checked(0.0, f64::INFINITY)), "w");
+        assert_eq!(name(m.voltage_for_checked(0.0, 1e308)), "w");
     }
 }

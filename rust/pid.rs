@@ -121,9 +121,51 @@ impl Pid {
     pub fn frequency_response(&self, w: f64) -> (f64, f64) {
         // kd s/(tf s + 1) with s = jw: kd jw (1 - jw tf)/(1 + w^2 tf^2).
         let den = 1.0 + w * w * self.tf * self.tf;
-        let re = self.kp + self.kd * w * w * self.tf / den;
-        let im = -self.ki / w + self.kd * w / den;
+        let mut re = self.kp + self.kd * w * w * self.tf / den;
+        let mut im = -self.ki / w + self.kd * w / den;
+        if !(re.is_finite() && im.is_finite()) && w.is_finite() && w != 0.0 {
+            // w^2 overflowed (inf / inf): the same terms with x = w tf and r = 1/x, which
+            // stay finite; only taken then, so every ordinary value keeps its bits.
+            let (d_re, d_im) = if self.tf > 0.0 {
+                let r = 1.0 / (w * self.tf);
+                let c = self.kd / self.tf;
+                (c / (1.0 + r * r), c * r / (1.0 + r * r))
+            } else {
+                (0.0, self.kd * w)
+            };
+            re = self.kp + d_re;
+            im = -self.ki / w + d_im;
+        }
         (re, im)
+    }
+
+    /// [`frequency_response`](Self::frequency_response) at a caller's `w`: finite, and not 0
+    /// when there is an integral term (its pole); the result is then finite or an error.
+    pub fn frequency_response_checked(&self, w: f64) -> Result<(f64, f64)> {
+        if !w.is_finite() {
+            return Err(Error::invalid("w", w, "a finite frequency, rad/s"));
+        }
+        if w == 0.0 {
+            if self.ki != 0.0 {
+                return Err(Error::invalid(
+                    "w",
+                    w,
+                    "w != 0 (the integral term ki/s has its pole at s = 0)",
+                ));
+            }
+            // -0/0 would be NaN: without an integral term C(0) is kp exactly.
+            return Ok((self.kp, 0.0));
+        }
+        let (re, im) = self.frequency_response(w);
+        if re.is_finite() && im.is_finite() {
+            Ok((re, im))
+        } else {
+            Err(Error::invalid(
+                "w",
+                w,
+                "a frequency at which C(j w) is finite (kd w overflows without a filter tf)",
+            ))
+        }
     }
 }
 
@@ -274,5 +316,26 @@ mod tests {
         let (u2, _) = s.output(&pid, 0.1, 5.0, 0.2); // y rises 0.2 in 0.1 s: D = -2
         assert_eq!((u0, u1), (0.0, 0.0));
         assert!((u2 + 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn frequency_response_is_finite_or_refused() {
+        let pid = Pid::new(2.0, 1.0, 0.5, 0.01).unwrap();
+        // w^2 overflows: the derivative term tends to kd/tf, the integral's to 0.
+        let (re, im) = pid.frequency_response_checked(1e308).unwrap();
+        assert!((re - (2.0 + 0.5 / 0.01)).abs() < 1e-12 && im.is_finite());
+        assert_eq!(
+            pid.frequency_response(3.0),
+            pid.frequency_response_checked(3.0).unwrap()
+        );
+        for w in [f64::NAN, f64::INFINITY, 0.0] {
+            let e = pid.frequency_response_checked(w).unwrap_err();
+            assert!(
+                matches!(e, Error::InvalidParameter { ref name, .. } if name == "w"),
+                "{e}"
+            );
+        }
+        let pd = Pid::new(2.0, 0.0, 0.5, 0.01).unwrap();
+        assert_eq!(pd.frequency_response_checked(0.0).unwrap(), (2.0, 0.0));
     }
 }

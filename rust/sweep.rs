@@ -942,9 +942,14 @@ pub fn design_lqr(
         None => *model,
     };
     let lin = linearize(&design, x_ref, None, input)?;
-    let q = DMatrix::from_diagonal(&DVector::from_column_slice(&q));
-    let r = DMatrix::from_diagonal(&DVector::from_column_slice(&r));
-    let k = lqr(&lin.a, &lin.b, &q, &r)?.k;
+    let (qm, rm) = (
+        DMatrix::from_diagonal(&DVector::from_column_slice(&q)),
+        DMatrix::from_diagonal(&DVector::from_column_slice(&r)),
+    );
+    // Named as the caller wrote them: q and r, not the matrices built here.
+    let k = lqr(&lin.a, &lin.b, &qm, &rm)
+        .map_err(|e| e.for_diagonal("Q", "q", &q).for_diagonal("R", "r", &r))?
+        .k;
     Ok(Matrix2x4::from_iterator(k.iter().copied()))
 }
 

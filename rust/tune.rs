@@ -332,7 +332,7 @@ pub fn loop_response(
     motor: Option<&Motor>,
     w: f64,
 ) -> Result<Complex<f64>> {
-    let (n, m, p) = lin_cl.dims();
+    let (_, m, p) = lin_cl.dims();
     if j >= m.min(p) {
         return Err(Error::invalid(
             "joint",
@@ -346,10 +346,36 @@ pub fn loop_response(
     if let Some(mot) = motor {
         mot.validate()?;
     }
-    let s = Complex::new(0.0, w);
+    // An |w| near the float range overflows the LU of j w I - A (products of order w^2)
+    // and the motor's lag (inf / inf): such a w solves (I - A/(j w)) z' = B e_j instead,
+    // z = z'/(j w), whose terms are O(1). Ordinary frequencies keep the direct solve.
+    let scale = if w.abs() > 1e100 { 1.0 / w } else { 1.0 };
+    let g = channel_response(lin_cl, j, motor, w, scale)?;
+    if g.re.is_finite() && g.im.is_finite() {
+        Ok(g)
+    } else {
+        Err(Error::invalid(
+            "w",
+            w,
+            "a frequency at which the loop's response is finite",
+        ))
+    }
+}
+
+/// `G_j(j w)` with the system scaled by `scale` (1, or `1/w` for a huge `w`): solves
+/// `(scale j w I - scale A) z' = B e_j`, so `z = scale z'`.
+fn channel_response(
+    lin_cl: &LinearModel,
+    j: usize,
+    motor: Option<&Motor>,
+    w: f64,
+    scale: f64,
+) -> Result<Complex<f64>> {
+    let n = lin_cl.a.nrows();
+    let s = Complex::new(0.0, w * scale);
     let lhs = DMatrix::from_fn(n, n, |r, c| {
         let diag = if r == c { s } else { Complex::new(0.0, 0.0) };
-        diag - Complex::new(lin_cl.a[(r, c)], 0.0)
+        diag - Complex::new(lin_cl.a[(r, c)] * scale, 0.0)
     });
     let rhs = DVector::from_fn(n, |r, _| Complex::new(lin_cl.b[(r, j)], 0.0));
     let z = lhs.lu().solve(&rhs).ok_or_else(|| {
@@ -361,10 +387,17 @@ pub fn loop_response(
     })?;
     let mut g = Complex::new(lin_cl.d[(j, j)], 0.0);
     for r in 0..n {
-        g += z[r] * lin_cl.c[(j, r)];
+        g += z[r] * scale * lin_cl.c[(j, r)];
     }
     if let Some(mot) = motor {
-        g /= s * mot.electrical_time_constant() + 1.0;
+        let y = w * mot.electrical_time_constant();
+        if scale == 1.0 {
+            g /= Complex::new(1.0, y);
+        } else {
+            // 1/(1 + j y) = q/(q + j) with q = 1/y, finite for any y.
+            let q = 1.0 / y;
+            g *= Complex::new(q, 0.0) / Complex::new(q, 1.0);
+        }
     }
     Ok(g)
 }
@@ -930,5 +963,24 @@ mod tests {
             assert!(loop_poles(&cl, &alone).unwrap().iter().all(|z| z.re < 0.0));
         }
         assert!(tune_pid(&lin, &k, None, [5.0; 2], [60.0; 2], &opts).is_ok());
+    }
+
+    #[test]
+    fn loop_response_is_finite_at_any_finite_frequency() {
+        let (lin, k) = paper();
+        let cl = lin.closed_loop(&k).unwrap();
+        let mot = Motor::maxon_re25_gp32a();
+        for motor in [None, Some(&mot)] {
+            for w in [1e101, 1e200, 1e308, -1e308] {
+                let g = loop_response(&cl, 0, motor, w).unwrap();
+                assert!(g.re.is_finite() && g.im.is_finite(), "{w} {g}");
+            }
+            // Across the switch to the scaled solve the response is continuous.
+            let (a, b) = (
+                loop_response(&cl, 1, motor, 1e100).unwrap(),
+                loop_response(&cl, 1, motor, 1.0000001e100).unwrap(),
+            );
+            assert!((a - b).norm() <= 1e-6 * a.norm(), "{a} {b}");
+        }
     }
 }
