@@ -411,3 +411,175 @@ def test_misaligned_and_strided_arrays_are_read_by_value():
     expected = m.accel(x, [0.0, 0.0])
     for view in (misaligned, strided, x.astype(">f8")):
         np.testing.assert_array_equal(m.accel(view, [0.0, 0.0]), expected)
+
+
+# ----------------------------------------------------------------- issue 9: contract leaks
+
+HUGE = 10**400  # a Python int no float holds
+MOTOR = {"L": 2.38e-4, "R": 2.18, "km": 0.0234, "kb": 0.0234, "J": 1.1e-6, "B": 1e-6}
+X0 = [0.1, 0.0, 0.0, 0.0]
+
+
+def _lin_k():
+    lin = dip.Model.uniform_rods().linearize()
+    return lin, dip.lqr(lin.A, lin.B, np.diag([1.0, 0.0, 1.0, 0.0]), np.eye(2))[0]
+
+
+# Every way a float argument enters: constructors, methods, functions, the batch.
+FLOAT_ARGS = [
+    *[(n, lambda n=n: dip.Model.uniform_rods(**{n: HUGE})) for n in sorted(RODS)],
+    *[(n, lambda n=n: dip.Model.from_links(**{**LINKS, n: HUGE})) for n in sorted(LINKS)],
+    *[(n, lambda n=n: dip.Model.from_coefficients(**{**COEFS, n: HUGE})) for n in sorted(COEFS)],
+    ("b2", lambda: dip.Model.paper().with_friction(0.1, HUGE)),
+    *[(n, lambda n=n: dip.Motor(**{**MOTOR, n: HUGE})) for n in [*MOTOR, "n", "v_max"]],
+    ("n", lambda: dip.Motor.paper().with_gear(HUGE)),
+    ("v_max", lambda: dip.Motor.paper().with_supply(-HUGE)),
+    ("torque", lambda: dip.Motor.paper().voltage_for(HUGE, 0.0)),
+    ("t_end", lambda: dip.Motor.paper().step_response(1.0, HUGE, 1e-6)),
+    *[(n, lambda n=n: dip.Pid(**{"kp": 1.0, n: HUGE})) for n in ["kp", "ki", "kd", "tf"]],
+    ("out_max", lambda: dip.Pid(1.0, out_max=HUGE)),
+    ("tt", lambda: dip.Pid(1.0, tt=HUGE)),
+    ("w", lambda: dip.Pid(1.0).frequency_response(HUGE)),
+    ("dt", lambda: dip.simulate(dip.Model.paper(), X0, 1.0, HUGE)),
+    ("t_end", lambda: dip.simulate(dip.Model.paper(), X0, -HUGE, 1e-3)),
+    ("control_dt", lambda: dip.simulate(dip.Model.paper(), X0, 1.0, 1e-3, control_dt=HUGE)),
+    ("angle_limit", lambda: dip.simulate(dip.Model.paper(), X0, 1.0, 1e-3, angle_limit=HUGE)),
+    ("dt", lambda: dip.c2d(np.eye(2), np.ones((2, 1)), HUGE)),
+    ("a1", lambda: dip.torque_budget(dip.Model.paper(), dip.Motor.paper(), HUGE, 0.0)),
+    ("n", lambda: dip.holds(dip.Model.paper(), dip.Motor.paper(), HUGE)),
+    ("settle_tol", lambda: dip.holds(dip.Model.paper(), dip.Motor.paper(), 10.0, settle_tol=HUGE)),
+    ("n_hi", lambda: dip.min_gear_ratio(dip.Model.paper(), dip.Motor.paper(), n_hi=HUGE)),
+    ("alpha", lambda: dip.tune_pid(*_lin_k(), 3.0, alpha=HUGE)),
+    ("t_end", lambda: dip.simulate_batch(None, X0, HUGE, 1e-3, progress=False)),
+]
+
+
+@pytest.mark.parametrize(
+    "name, call", FLOAT_ARGS, ids=[f"{n}-{i}" for i, (n, _) in enumerate(FLOAT_ARGS)]
+)
+def test_a_number_beyond_the_float_range_is_named(name, call):
+    """10**400 for a float argument is an InvalidParameterError naming the argument and the
+    range, not a bare OverflowError; the huge value is shown by its magnitude."""
+    msg = expect(dip.InvalidParameterError, name, call)
+    assert "1e+400" in msg and "float range" in msg, msg
+
+
+def test_a_float_argument_of_the_wrong_type_is_a_named_type_error():
+    with pytest.raises(TypeError, match=r"^t_end must be a real number, not str"):
+        dip.simulate(dip.Model.paper(), X0, "1", 1e-3)
+    with pytest.raises(TypeError, match=r"^kp must be a real number, not list"):
+        dip.Pid([1.0])
+
+
+def _spec():
+    return dip.batch_spec(model=dip.Model.paper(), x0=X0, t_end=0.01, dt=1e-3)
+
+
+COUNT_ARGS = [
+    ("threads", lambda: dip.simulate_batch(None, X0, 0.01, 1e-3, threads=-1, progress=False)),
+    ("threads", lambda: dip.region_of_attraction(a1=[0.1], a2=[0.1], t_end=0.01, threads=-1)),
+    ("threads", lambda: dip.min_gear_ratio_map([0.5], t_end=0.01, threads=-1, progress=False)),
+    ("threads", lambda: dip.sweep.run_chunk(_spec(), 0, 1, threads=-1)),
+    ("start", lambda: dip._core.run_batch(_spec(), start=-1)),
+    ("stop", lambda: dip._core.run_batch(_spec(), stop=-(10**30))),
+]
+
+
+@pytest.mark.parametrize(
+    "name, call", COUNT_ARGS, ids=[f"{n}-{i}" for i, (n, _) in enumerate(COUNT_ARGS)]
+)
+def test_a_negative_count_is_named(name, call):
+    msg = expect(dip.InvalidParameterError, name, call)
+    assert "integer >= 0" in msg, msg
+
+
+BIG_WEIGHTS = [
+    (
+        "r",
+        lambda **kw: dip.holds(
+            dip.Model.paper(), dip.Motor.maxon_re25_gp32a(), 10.0, t_end=0.01, **kw
+        ),
+    ),
+    (
+        "r",
+        lambda **kw: dip.min_gear_ratio(
+            dip.Model.paper(), dip.Motor.maxon_re25_gp32a(), t_end=0.01, **kw
+        ),
+    ),
+    ("r", lambda **kw: dip.simulate_batch(None, X0, 0.01, 1e-3, progress=False, **kw)),
+    (
+        "r",
+        lambda **kw: dip.region_of_attraction(a1=[0.1], a2=[0.1], t_end=0.01, progress=False, **kw),
+    ),
+]
+
+
+@pytest.mark.parametrize("weight", ["q", "r"])
+@pytest.mark.parametrize("call", [c for _, c in BIG_WEIGHTS])
+def test_diagonal_weights_are_named_as_the_caller_passed_them(weight, call):
+    """q and r become the matrices Q and R inside; an error about them names q or r (with
+    the values passed), never Q or R."""
+    big = [1e300] * (4 if weight == "q" else 2)
+    msg = expect(dip.InvalidParameterError, weight, call, **{weight: big})
+    assert not re.search(r"(?<![A-Za-z0-9_])[QR](?![A-Za-z0-9_])", msg), msg
+    assert "1e300" in msg, msg
+
+
+@pytest.mark.parametrize(
+    "field, value",
+    [
+        ("settle_tol", -1.0),
+        ("settle_tol", 0.0),
+        ("t_end", -1.0),
+        ("dt", NAN),
+        ("control_dt", 0.0),
+        ("angle_limit", -0.5),
+    ],
+)
+def test_hold_test_fields_are_validated(field, value):
+    """Every field of the hold test is checked up front, in holds and min_gear_ratio."""
+    args = (dip.Model.paper(), dip.Motor.maxon_re25_gp32a())
+    expect(dip.InvalidParameterError, field, dip.holds, *args, 10.0, **{field: value})
+    expect(dip.InvalidParameterError, field, dip.min_gear_ratio, *args, **{field: value})
+
+
+def test_hold_test_weights_are_validated_by_entry():
+    args = (dip.Model.paper(), dip.Motor.maxon_re25_gp32a(), 10.0)
+    expect(dip.InvalidParameterError, "q[1]", dip.holds, *args, q=[1.0, -1.0, 1.0, 0.0])
+    expect(dip.InvalidParameterError, "r[0]", dip.holds, *args, r=[0.0, 1.0])
+
+
+def test_torque_conversions_refuse_an_overflowing_result():
+    msg = expect(dip.InvalidParameterError, "m", dip.generalized_to_joint, [1e308, 1e308])
+    assert "1e308" in msg
+    expect(dip.InvalidParameterError, "u", dip.joint_to_generalized, [-1e308, 1e308])
+    # The largest values whose sum is finite still convert, exactly.
+    assert list(dip.generalized_to_joint([1e308, -1e308])) == [0.0, -1e308]
+
+
+def test_responses_are_finite_or_an_error_naming_the_argument():
+    lin, k = _lin_k()
+    for motors in (None, dip.Motor.maxon_re25_gp32a()):
+        for w in (1e200, 1e308, -1e308):
+            g = dip.loop_response(lin, k, w, 0, motors=motors)
+            assert np.isfinite(g.real) and np.isfinite(g.imag), (w, g)
+        # Ordinary frequencies keep the direct solve, bit for bit.
+        g = dip.loop_response(lin, k, 2.0, 1, motors=motors)
+        assert g == dip.loop_response(lin, k, [2.0], 1, motors=motors)[0]
+    expect(dip.InvalidParameterError, "w", dip.loop_response, lin, k, NAN, 0)
+
+    motor = dip.Motor.maxon_re25_gp32a()
+    expect(dip.InvalidParameterError, "torque", motor.voltage_for, NAN, 0.0)
+    expect(dip.InvalidParameterError, "w", motor.voltage_for, 0.0, INF)
+    expect(dip.InvalidParameterError, "w", motor.voltage_for, 0.0, 1e308)
+
+    pid = dip.Pid(2.0, 1.0, 0.5, 0.01)
+    expect(dip.InvalidParameterError, "w", pid.frequency_response, NAN)
+    expect(dip.InvalidParameterError, "w", pid.frequency_response, 0.0)  # the integral's pole
+    g = pid.frequency_response(1e308)  # w^2 overflows: the limit kp + kd/tf, finite
+    assert g.real == pytest.approx(2.0 + 0.5 / 0.01) and np.isfinite(g.imag), g
+    g = dip.Pid(2.0, kd=0.5, tf=0.01).frequency_response(0.0)
+    assert g == 2.0  # no integral term: C(0) = kp, not 0/0
+    # An ordinary frequency is the closed form.
+    w, s = 3.0, 3.0j
+    assert pid.frequency_response(w) == pytest.approx(2.0 + 1.0 / s + 0.5 * s / (0.01 * s + 1))

@@ -17,11 +17,12 @@ The only acceptable outcomes of a call:
   arguments, or is one of the errors that explain themselves: ``MassMatrixError``,
   ``NotStabilizableError``, ``RiccatiError``, ``NotEquilibriumError``);
 * for a *scalar* argument of the wrong Python type (a string, None, a list, a complex, an
-  object, a 1-d array, an int too large for a float, a non-bool for a bool flag), the
-  ``TypeError`` or ``OverflowError`` that pyo3's argument conversion raises, exactly as
-  ``float(x)`` / ``math.sqrt(x)`` would: that is ordinary Python behaviour and happens
-  before dip sees the value. Array arguments go through ``numpy.asarray(..., dtype=float64)``,
-  and there the API promises a ``DipError`` for anything numpy cannot turn into real numbers.
+  object, a 1-d array, a non-bool for a bool flag), a ``TypeError``, exactly as
+  ``float(x)`` / ``math.sqrt(x)`` would: ordinary Python behaviour. An int too large for a
+  float (``10**400``) is the right type with a value out of range: a ``DipError`` naming
+  the argument, never the bare ``OverflowError`` of ``float(x)`` (issue 9). Array arguments
+  go through ``numpy.asarray(..., dtype=float64)``, and there the API promises a
+  ``DipError`` for anything numpy cannot turn into real numbers.
 
 Never: ``pyo3_runtime.PanicException`` (a BaseException), any other exception type, a value
 silently accepted where the API promises an error, a NaN or inf returned for valid input, a
@@ -96,7 +97,7 @@ COSTLY_SETTINGS = settings(max_examples=COSTLY, **COMMON)
 #: inputs tried per entry point
 COUNTS: collections.Counter = collections.Counter()
 #: how each entry point answered: "ok", "refused" (DipError for valid input), "rejected"
-#: (DipError for invalid input), "type" (TypeError/OverflowError for a wrong scalar type)
+#: (DipError for invalid input), "type" (TypeError for a wrong scalar type)
 OUTCOMES: dict = collections.defaultdict(collections.Counter)
 #: survey mode: (entry, fault kind) -> [count, first failing input, first message]
 FAULTS: dict = {}
@@ -160,7 +161,9 @@ class Case:
         """A float argument: returns its value as pyo3 will see it (None: wrong type)."""
         self.given[name] = value
         r = as_real(value)
-        if r is None:
+        if beyond_float(value):
+            self.reject(name, "beyond the float range")
+        elif r is None:
             self.wrong_type.add(name)
             self.why[name] = "wrong type"
         elif not ok(r):
@@ -250,7 +253,7 @@ def run(case: Case, fn, check=None):
                     f"{type(e).__name__}: {msg}",
                 )
         return None
-    except (TypeError, OverflowError) as e:
+    except TypeError as e:
         OUTCOMES[case.entry]["type"] += 1
         if not case.wrong_type:
             fault(case, f"{type(e).__name__} for arguments of the right type", str(e))
@@ -280,6 +283,16 @@ def run(case: Case, fn, check=None):
 # --------------------------------------------------------------------------------------------
 # Oracles
 # --------------------------------------------------------------------------------------------
+
+
+def beyond_float(v) -> bool:
+    """An integer no float holds (``10**400``): a value out of range, not a wrong type."""
+    if isinstance(v, (bool, int, np.integer)):
+        try:
+            float(v)
+        except OverflowError:
+            return True
+    return False
 
 
 def as_real(v):
@@ -419,7 +432,7 @@ def numbers(seed: int, n: int, rng_name: str = "sane", p_bad: float = 0.0) -> np
 
 
 _OBJ = object()
-#: scalars pyo3 refuses with TypeError / OverflowError (wrong Python type)
+#: scalars of the wrong Python type (TypeError), and ints beyond the float range (a DipError)
 WRONG_SCALARS = [
     "a",
     "1.0",

@@ -41,7 +41,16 @@ impl PyMotor {
     #[new]
     #[pyo3(signature = (*, L, R, km, kb, J, B, n=1.0, v_max=6.0))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
-    fn new(L: f64, R: f64, km: f64, kb: f64, J: f64, B: f64, n: f64, v_max: f64) -> PyResult<Self> {
+    fn new(
+        #[pyo3(from_py_with = arg_f64::L)] L: f64,
+        #[pyo3(from_py_with = arg_f64::R)] R: f64,
+        #[pyo3(from_py_with = arg_f64::km)] km: f64,
+        #[pyo3(from_py_with = arg_f64::kb)] kb: f64,
+        #[pyo3(from_py_with = arg_f64::J)] J: f64,
+        #[pyo3(from_py_with = arg_f64::B)] B: f64,
+        #[pyo3(from_py_with = arg_f64::n)] n: f64,
+        #[pyo3(from_py_with = arg_f64::v_max)] v_max: f64,
+    ) -> PyResult<Self> {
         Ok(PyMotor {
             inner: RsMotor::new(L, R, km, kb, J, B, n, v_max).py()?,
         })
@@ -68,12 +77,12 @@ impl PyMotor {
     #[pyo3(signature = (*, L, km, kb, den, n=1.0, v_max=6.0))]
     #[allow(non_snake_case)]
     fn from_speed_tf(
-        L: f64,
-        km: f64,
-        kb: f64,
+        #[pyo3(from_py_with = arg_f64::L)] L: f64,
+        #[pyo3(from_py_with = arg_f64::km)] km: f64,
+        #[pyo3(from_py_with = arg_f64::kb)] kb: f64,
         den: &Bound<'_, PyAny>,
-        n: f64,
-        v_max: f64,
+        #[pyo3(from_py_with = arg_f64::n)] n: f64,
+        #[pyo3(from_py_with = arg_f64::v_max)] v_max: f64,
     ) -> PyResult<Self> {
         let den = vector::<3>(den, "den")?;
         Ok(PyMotor {
@@ -82,14 +91,14 @@ impl PyMotor {
     }
 
     /// A copy with gear ratio ``n`` (motor turns per joint turn).
-    fn with_gear(&self, n: f64) -> PyResult<Self> {
+    fn with_gear(&self, #[pyo3(from_py_with = arg_f64::n)] n: f64) -> PyResult<Self> {
         Ok(PyMotor {
             inner: self.inner.with_gear(n).py()?,
         })
     }
 
     /// A copy with supply limit ``v_max``, V.
-    fn with_supply(&self, v_max: f64) -> PyResult<Self> {
+    fn with_supply(&self, #[pyo3(from_py_with = arg_f64::v_max)] v_max: f64) -> PyResult<Self> {
         Ok(PyMotor {
             inner: self.inner.with_supply(v_max).py()?,
         })
@@ -153,8 +162,12 @@ impl PyMotor {
     }
 
     /// ``(V, delivered torque)`` of the static inverse model, V limited to the supply.
-    fn voltage_for(&self, torque: f64, w: f64) -> (f64, f64) {
-        self.inner.voltage_for(torque, w)
+    fn voltage_for(
+        &self,
+        #[pyo3(from_py_with = arg_f64::torque)] torque: f64,
+        #[pyo3(from_py_with = arg_f64::w)] w: f64,
+    ) -> PyResult<(f64, f64)> {
+        self.inner.voltage_for_checked(torque, w).py()
     }
 
     /// ``(t, current, rotor speed)`` of the motor alone from rest under a constant voltage
@@ -163,9 +176,9 @@ impl PyMotor {
     fn step_response<'py>(
         &self,
         py: Python<'py>,
-        voltage: f64,
-        t_end: f64,
-        dt: f64,
+        #[pyo3(from_py_with = arg_f64::voltage)] voltage: f64,
+        #[pyo3(from_py_with = arg_f64::t_end)] t_end: f64,
+        #[pyo3(from_py_with = arg_f64::dt)] dt: f64,
         locked: bool,
     ) -> PyResult<(F64Array1<'py>, F64Array1<'py>, F64Array1<'py>)> {
         let (t, i, w) =
@@ -186,14 +199,14 @@ impl PyMotor {
     #[staticmethod]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn _from_state(
-        L: f64,
-        R: f64,
-        km: f64,
-        kb: f64,
-        J: f64,
-        B: f64,
-        n: f64,
-        v_max: f64,
+        #[pyo3(from_py_with = arg_f64::L)] L: f64,
+        #[pyo3(from_py_with = arg_f64::R)] R: f64,
+        #[pyo3(from_py_with = arg_f64::km)] km: f64,
+        #[pyo3(from_py_with = arg_f64::kb)] kb: f64,
+        #[pyo3(from_py_with = arg_f64::J)] J: f64,
+        #[pyo3(from_py_with = arg_f64::B)] B: f64,
+        #[pyo3(from_py_with = arg_f64::n)] n: f64,
+        #[pyo3(from_py_with = arg_f64::v_max)] v_max: f64,
     ) -> PyResult<Self> {
         Self::new(L, R, km, kb, J, B, n, v_max)
     }
@@ -240,13 +253,13 @@ impl PyPid {
         text_signature = "(kp, ki=0.0, kd=0.0, tf=0.0, out_max=1e999, anti_windup=True, tt=None)"
     )]
     fn new(
-        kp: f64,
-        ki: f64,
-        kd: f64,
-        tf: f64,
-        out_max: f64,
+        #[pyo3(from_py_with = arg_f64::kp)] kp: f64,
+        #[pyo3(from_py_with = arg_f64::ki)] ki: f64,
+        #[pyo3(from_py_with = arg_f64::kd)] kd: f64,
+        #[pyo3(from_py_with = arg_f64::tf)] tf: f64,
+        #[pyo3(from_py_with = arg_f64::out_max)] out_max: f64,
         anti_windup: bool,
-        tt: Option<f64>,
+        #[pyo3(from_py_with = arg_opt_f64::tt)] tt: Option<f64>,
     ) -> PyResult<Self> {
         let mut pid = RsPid::with_anti_windup(kp, ki, kd, tf, anti_windup, tt).py()?;
         pid.out_max = out_max;
@@ -286,9 +299,12 @@ impl PyPid {
     }
 
     /// ``C(j w)`` of ``kp + ki/s + kd s/(tf s + 1)``, as a complex number.
-    fn frequency_response(&self, w: f64) -> num_complex_py::Complex {
-        let (re, im) = self.inner.frequency_response(w);
-        num_complex_py::Complex { re, im }
+    fn frequency_response(
+        &self,
+        #[pyo3(from_py_with = arg_f64::w)] w: f64,
+    ) -> PyResult<num_complex_py::Complex> {
+        let (re, im) = self.inner.frequency_response_checked(w).py()?;
+        Ok(num_complex_py::Complex { re, im })
     }
 
     /// Pickled as the constructor call that rebuilds it: `Pid(kp, ki, kd, tf, out_max,

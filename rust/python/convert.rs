@@ -254,3 +254,137 @@ impl SignalPoll {
         }
     }
 }
+
+/// How a number too large for the target type is shown: its own repr when short, else its
+/// magnitude (`int.__repr__` refuses more than 4300 digits, and 400 digits help nobody).
+pub(crate) fn shown_number(obj: &Bound<'_, PyAny>) -> String {
+    if let Ok(bits) = obj
+        .call_method0("bit_length")
+        .and_then(|b| b.extract::<u64>())
+    {
+        if bits > 64 {
+            // log10|n| from its top 53 bits and the shift; exact to the digits shown.
+            let shift = bits - 53;
+            let top = obj
+                .call_method0("__abs__")
+                .and_then(|a| a.call_method1("__rshift__", (shift,)))
+                .and_then(|t| t.extract::<f64>());
+            if let Ok(top) = top {
+                let log10 = top.log10() + shift as f64 * std::f64::consts::LOG10_2;
+                let (e, m) = (log10.floor(), 10f64.powf(log10 - log10.floor()));
+                let negative = obj.lt(0).unwrap_or(false);
+                let sign = if negative { "-" } else { "" };
+                let m = super::value::short_float(m);
+                let m = m.strip_suffix(".0").unwrap_or(&m);
+                return format!("{sign}{m}e+{e}");
+            }
+        }
+    }
+    match obj.repr() {
+        Ok(r) => {
+            let r = r.to_string();
+            if r.chars().count() > 40 {
+                format!("{}...", r.chars().take(37).collect::<String>())
+            } else {
+                r
+            }
+        }
+        Err(_) => String::from("?"),
+    }
+}
+
+/// What a number argument must be, said when it is not one or beyond the float range.
+pub(crate) const REAL_RANGE: &str = "a real number within the float range (|v| <= 1.8e308)";
+
+/// A Python real number (float, int, numpy scalar, anything with `__float__`) as an `f64`,
+/// every failure naming `name`: a value beyond the float range (`10**400`) is an
+/// `InvalidParameterError`, a value of the wrong type a `TypeError`. pyo3 itself only adds
+/// the name as an exception note, which `str(e)` does not show. The range rule of each
+/// parameter stays in the core; this only refuses what no `f64` can hold.
+pub(crate) fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    let py = obj.py();
+    obj.extract::<f64>().map_err(|e| {
+        if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(py) {
+            to_py_err(Error::invalid(name, shown_number(obj), REAL_RANGE))
+        } else if e.is_instance_of::<pyo3::exceptions::PyTypeError>(py) {
+            type_error(obj, name, "a real number")
+        } else {
+            e
+        }
+    })
+}
+
+/// `None`, or a real number as in [`real`].
+pub(crate) fn opt_real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Option<f64>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        real(obj, name).map(Some)
+    }
+}
+
+/// A Python integer `>= 0` (anything with `__index__`) as a `usize`, every failure naming
+/// `name`: a negative or too large one is an `InvalidParameterError`, a float or another
+/// type a `TypeError`.
+pub(crate) fn count(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
+    let py = obj.py();
+    obj.extract::<usize>().map_err(|e| {
+        if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(py) {
+            to_py_err(Error::invalid(
+                name,
+                shown_number(obj),
+                &format!("an integer >= 0 (and <= {})", usize::MAX),
+            ))
+        } else if e.is_instance_of::<pyo3::exceptions::PyTypeError>(py) {
+            type_error(obj, name, "an integer >= 0")
+        } else {
+            e
+        }
+    })
+}
+
+/// `None`, or a count as in [`count`].
+pub(crate) fn opt_count(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Option<usize>> {
+    if obj.is_none() {
+        Ok(None)
+    } else {
+        count(obj, name).map(Some)
+    }
+}
+
+/// `TypeError: {name} must be {expected}, not {type}`, Python's own wording.
+pub(crate) fn type_error(obj: &Bound<'_, PyAny>, name: &str, expected: &str) -> PyErr {
+    let ty = obj
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| String::from("?"));
+    pyo3::exceptions::PyTypeError::new_err(format!("{name} must be {expected}, not {ty}"))
+}
+
+/// One `from_py_with` converter per argument name (`#[pyo3(from_py_with = arg_f64::dt)]`):
+/// pyo3 gives a converter only the object, so the name is baked into a function of that
+/// name. Add a name here when a binding takes a new number argument.
+macro_rules! named_converters {
+    ($module:ident, $conv:ident -> $ty:ty: $($name:ident),* $(,)?) => {
+        pub(crate) mod $module {
+            use pyo3::prelude::*;
+            $(
+                #[allow(non_snake_case, dead_code)]
+                pub(crate) fn $name(obj: &Bound<'_, PyAny>) -> PyResult<$ty> {
+                    super::$conv(obj, stringify!($name))
+                }
+            )*
+        }
+    };
+}
+
+named_converters!(arg_f64, real -> f64:
+    m1, m2, l1, l2, g, b1, b2, c1, c2, I1, I2, p1, p2, p3, p4, p5,
+    L, R, km, kb, J, B, n, v_max, voltage, t_end, dt, torque, w,
+    kp, ki, kd, tf, out_max, a1, a2, control_dt, settle_tol, angle_limit,
+    n_lo, n_hi, tol, wc, alpha, n_filter,
+);
+named_converters!(arg_opt_f64, opt_real -> Option<f64>: control_dt, angle_limit, tt, pm);
+named_converters!(arg_count, count -> usize: start);
+named_converters!(arg_opt_count, opt_count -> Option<usize>: stop, threads);

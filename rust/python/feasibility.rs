@@ -14,8 +14,8 @@ fn torque_budget<'py>(
     py: Python<'py>,
     model: &PyModel,
     motors: &Bound<'py, PyAny>,
-    a1: f64,
-    a2: f64,
+    #[pyo3(from_py_with = arg_f64::a1)] a1: f64,
+    #[pyo3(from_py_with = arg_f64::a2)] a2: f64,
 ) -> PyResult<(F64Array1<'py>, F64Array1<'py>)> {
     let motors = motor_pair(motors)?;
     let b = feasibility::torque_budget(&model.inner, &motors, a1, a2).py()?;
@@ -61,15 +61,15 @@ fn holds<'py>(
     py: Python<'py>,
     model: &PyModel,
     motor: &PyMotor,
-    n: f64,
+    #[pyo3(from_py_with = arg_f64::n)] n: f64,
     x0: Option<&Bound<'py, PyAny>>,
-    t_end: f64,
-    dt: f64,
-    control_dt: f64,
+    #[pyo3(from_py_with = arg_f64::t_end)] t_end: f64,
+    #[pyo3(from_py_with = arg_f64::dt)] dt: f64,
+    #[pyo3(from_py_with = arg_f64::control_dt)] control_dt: f64,
     q: Option<&Bound<'py, PyAny>>,
     r: Option<&Bound<'py, PyAny>>,
-    settle_tol: f64,
-    angle_limit: f64,
+    #[pyo3(from_py_with = arg_f64::settle_tol)] settle_tol: f64,
+    #[pyo3(from_py_with = arg_f64::angle_limit)] angle_limit: f64,
 ) -> PyResult<(bool, F64Array1<'py>, &'static str)> {
     let test = hold_test(x0, t_end, dt, control_dt, q, r, settle_tol, angle_limit)?;
     let (m, mot) = (model.inner, motor.inner);
@@ -89,17 +89,17 @@ fn min_gear_ratio(
     py: Python<'_>,
     model: &PyModel,
     motor: &PyMotor,
-    n_lo: f64,
-    n_hi: f64,
-    tol: f64,
+    #[pyo3(from_py_with = arg_f64::n_lo)] n_lo: f64,
+    #[pyo3(from_py_with = arg_f64::n_hi)] n_hi: f64,
+    #[pyo3(from_py_with = arg_f64::tol)] tol: f64,
     x0: Option<&Bound<'_, PyAny>>,
-    t_end: f64,
-    dt: f64,
-    control_dt: f64,
+    #[pyo3(from_py_with = arg_f64::t_end)] t_end: f64,
+    #[pyo3(from_py_with = arg_f64::dt)] dt: f64,
+    #[pyo3(from_py_with = arg_f64::control_dt)] control_dt: f64,
     q: Option<&Bound<'_, PyAny>>,
     r: Option<&Bound<'_, PyAny>>,
-    settle_tol: f64,
-    angle_limit: f64,
+    #[pyo3(from_py_with = arg_f64::settle_tol)] settle_tol: f64,
+    #[pyo3(from_py_with = arg_f64::angle_limit)] angle_limit: f64,
 ) -> PyResult<Option<f64>> {
     let test = hold_test(x0, t_end, dt, control_dt, q, r, settle_tol, angle_limit)?;
     let (m, mot) = (model.inner, motor.inner);

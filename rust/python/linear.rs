@@ -313,7 +313,7 @@ pub(crate) fn py_c2d<'py>(
     py: Python<'py>,
     A: &Bound<'py, PyAny>,
     B: &Bound<'py, PyAny>,
-    dt: f64,
+    #[pyo3(from_py_with = arg_f64::dt)] dt: f64,
 ) -> PyResult<MatrixPair<'py>> {
     let a = matrix(A, "A", None, None)?;
     let b = matrix(B, "B", Some(a.nrows()), None)?;

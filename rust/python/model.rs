@@ -84,13 +84,13 @@ impl PyModel {
     #[staticmethod]
     #[pyo3(signature = (m1=0.5, m2=0.5, l1=1.0, l2=1.0, g=9.81, b1=0.0, b2=0.0))]
     fn uniform_rods(
-        m1: f64,
-        m2: f64,
-        l1: f64,
-        l2: f64,
-        g: f64,
-        b1: f64,
-        b2: f64,
+        #[pyo3(from_py_with = arg_f64::m1)] m1: f64,
+        #[pyo3(from_py_with = arg_f64::m2)] m2: f64,
+        #[pyo3(from_py_with = arg_f64::l1)] l1: f64,
+        #[pyo3(from_py_with = arg_f64::l2)] l2: f64,
+        #[pyo3(from_py_with = arg_f64::g)] g: f64,
+        #[pyo3(from_py_with = arg_f64::b1)] b1: f64,
+        #[pyo3(from_py_with = arg_f64::b2)] b2: f64,
     ) -> PyResult<Self> {
         Ok(PyModel {
             // Every error names one of the seven arguments (an overflowing m l^2 included).
@@ -109,17 +109,17 @@ impl PyModel {
     #[allow(non_snake_case, clippy::too_many_arguments)]
     #[pyo3(signature = (*, m1, l1, c1, I1, m2, l2, c2, I2, g=9.81, b1=0.0, b2=0.0))]
     fn from_links(
-        m1: f64,
-        l1: f64,
-        c1: f64,
-        I1: f64,
-        m2: f64,
-        l2: f64,
-        c2: f64,
-        I2: f64,
-        g: f64,
-        b1: f64,
-        b2: f64,
+        #[pyo3(from_py_with = arg_f64::m1)] m1: f64,
+        #[pyo3(from_py_with = arg_f64::l1)] l1: f64,
+        #[pyo3(from_py_with = arg_f64::c1)] c1: f64,
+        #[pyo3(from_py_with = arg_f64::I1)] I1: f64,
+        #[pyo3(from_py_with = arg_f64::m2)] m2: f64,
+        #[pyo3(from_py_with = arg_f64::l2)] l2: f64,
+        #[pyo3(from_py_with = arg_f64::c2)] c2: f64,
+        #[pyo3(from_py_with = arg_f64::I2)] I2: f64,
+        #[pyo3(from_py_with = arg_f64::g)] g: f64,
+        #[pyo3(from_py_with = arg_f64::b1)] b1: f64,
+        #[pyo3(from_py_with = arg_f64::b2)] b2: f64,
     ) -> PyResult<Self> {
         let p = LinkParams {
             m1,
@@ -145,13 +145,13 @@ impl PyModel {
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (p1, p2, p3, p4, p5, b1=0.0, b2=0.0))]
     fn from_coefficients(
-        p1: f64,
-        p2: f64,
-        p3: f64,
-        p4: f64,
-        p5: f64,
-        b1: f64,
-        b2: f64,
+        #[pyo3(from_py_with = arg_f64::p1)] p1: f64,
+        #[pyo3(from_py_with = arg_f64::p2)] p2: f64,
+        #[pyo3(from_py_with = arg_f64::p3)] p3: f64,
+        #[pyo3(from_py_with = arg_f64::p4)] p4: f64,
+        #[pyo3(from_py_with = arg_f64::p5)] p5: f64,
+        #[pyo3(from_py_with = arg_f64::b1)] b1: f64,
+        #[pyo3(from_py_with = arg_f64::b2)] b2: f64,
     ) -> PyResult<Self> {
         Ok(PyModel {
             inner: RsModel::from_coefficients(p1, p2, p3, p4, p5, b1, b2).py()?,
@@ -170,7 +170,11 @@ impl PyModel {
     }
 
     /// A copy with other joint frictions ``b1``, ``b2`` (N m s/rad).
-    fn with_friction(&self, b1: f64, b2: f64) -> PyResult<Self> {
+    fn with_friction(
+        &self,
+        #[pyo3(from_py_with = arg_f64::b1)] b1: f64,
+        #[pyo3(from_py_with = arg_f64::b2)] b2: f64,
+    ) -> PyResult<Self> {
         Ok(PyModel {
             inner: self.inner.with_friction(b1, b2).py()?,
             label: format!("{}.with_friction({b1:?}, {b2:?})", self.label),

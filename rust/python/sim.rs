@@ -298,12 +298,12 @@ pub(crate) fn py_simulate(
     py: Python<'_>,
     model: &PyModel,
     x0: &Bound<'_, PyAny>,
-    t_end: f64,
-    dt: f64,
+    #[pyo3(from_py_with = arg_f64::t_end)] t_end: f64,
+    #[pyo3(from_py_with = arg_f64::dt)] dt: f64,
     K: Option<&Bound<'_, PyAny>>,
-    control_dt: Option<f64>,
+    #[pyo3(from_py_with = arg_opt_f64::control_dt)] control_dt: Option<f64>,
     u_max: Option<&Bound<'_, PyAny>>,
-    angle_limit: Option<f64>,
+    #[pyo3(from_py_with = arg_opt_f64::angle_limit)] angle_limit: Option<f64>,
     x_ref: Option<&Bound<'_, PyAny>>,
     u_ref: Option<&Bound<'_, PyAny>>,
     log_every: Option<&Bound<'_, PyAny>>,
@@ -393,7 +393,8 @@ pub(crate) fn joint_to_generalized<'py>(
     u: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let u = vec2(u, "u")?;
-    Ok(vec_to_py(py, InputKind::Joint.to_generalized(u).as_slice()))
+    let m = InputKind::Joint.to_generalized_checked(u, "u").py()?;
+    Ok(vec_to_py(py, m.as_slice()))
 }
 
 /// Joint torques ``[t1, t2] = [M1 + M2, M2]`` from generalized torques ``m = [M1, M2]``.
@@ -403,8 +404,6 @@ pub(crate) fn generalized_to_joint<'py>(
     m: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let m = vec2(m, "m")?;
-    Ok(vec_to_py(
-        py,
-        InputKind::Joint.from_generalized(m).as_slice(),
-    ))
+    let u = InputKind::Joint.from_generalized_checked(m, "m").py()?;
+    Ok(vec_to_py(py, u.as_slice()))
 }

@@ -96,10 +96,8 @@ fn get<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyA
 fn get_f64(d: &Bound<'_, PyDict>, key: &str) -> PyResult<Option<f64>> {
     get(d, key)?
         .map(|v| {
-            v.extract::<f64>().map_err(|_| {
-                let shown = v.repr().map(|r| r.to_string()).unwrap_or_default();
-                to_py_err(Error::invalid(key, shown, "a real number"))
-            })
+            v.extract::<f64>()
+                .map_err(|_| to_py_err(Error::invalid(key, shown_number(&v), REAL_RANGE)))
         })
         .transpose()
 }
@@ -731,9 +729,9 @@ fn write_columns<'py>(
 fn run_batch<'py>(
     py: Python<'py>,
     spec: &Bound<'py, PyDict>,
-    start: usize,
-    stop: Option<usize>,
-    threads: Option<usize>,
+    #[pyo3(from_py_with = arg_count::start)] start: usize,
+    #[pyo3(from_py_with = arg_opt_count::stop)] stop: Option<usize>,
+    #[pyo3(from_py_with = arg_opt_count::threads)] threads: Option<usize>,
     out: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let batch = Batch::new(parse_spec(spec, true)?).py()?;

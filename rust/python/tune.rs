@@ -57,8 +57,8 @@ pub(crate) fn py_tune_pid(
     wc: &Bound<'_, PyAny>,
     pm: Option<&Bound<'_, PyAny>>,
     motors: Option<&Bound<'_, PyAny>>,
-    alpha: f64,
-    n_filter: f64,
+    #[pyo3(from_py_with = arg_f64::alpha)] alpha: f64,
+    #[pyo3(from_py_with = arg_f64::n_filter)] n_filter: f64,
 ) -> PyResult<(PyPid, PyPid)> {
     let k = gain(lin, K)?;
     let wc = scalar_or_pair(wc, "wc")?;
