@@ -583,3 +583,33 @@ def test_responses_are_finite_or_an_error_naming_the_argument():
     # An ordinary frequency is the closed form.
     w, s = 3.0, 3.0j
     assert pid.frequency_response(w) == pytest.approx(2.0 + 1.0 / s + 0.5 * s / (0.01 * s + 1))
+
+
+def test_a_ragged_model_list_is_a_shape_error_naming_model():
+    m = dip.Model.paper()
+    expect(dip.ShapeError, "model", dip.simulate_batch, [[m, [m]]], X0, 0.01, 1e-3)
+
+
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda it: dip.simulate(
+            dip.Model.paper(), X0, 0.01, 1e-4, input="joint", motors=it(dip.Motor.paper())
+        ),
+        lambda it: dip.simulate(dip.Model.paper(), X0, 0.01, 1e-4, pid=it(dip.Pid(1.0))),
+        lambda it: dip.simulate_batch(
+            None, X0, 0.01, 1e-4, input="joint", motors=it(dip.Motor.paper()), progress=False
+        ),
+        lambda it: dip.simulate_batch(None, X0, 0.01, 1e-4, pid=it(dip.Pid(1.0)), progress=False),
+        lambda it: dip.Model.paper().with_motors(it(dip.Motor.paper())),
+    ],
+)
+def test_an_endless_iterable_is_refused_not_collected(call):
+    """A pair is read as at most three items: an endless iterable is refused at once (it
+    used to be collected until the process ran out of memory)."""
+    import itertools
+
+    for endless in (itertools.repeat, lambda x: itertools.count()):
+        with pytest.raises(dip.InvalidParameterError, match=r"\b(motors|pid)\b"):
+            call(endless)
+    call(lambda x: iter([x, x]))  # an iterable of exactly two is a pair

@@ -375,8 +375,10 @@ fn pair<T: Copy>(
         let shown = obj.repr().map(|r| r.to_string()).unwrap_or_default();
         to_py_err(crate::Error::invalid(name, shown, expected))
     };
+    // At most three items: two are a pair, a third says it is not one. Collecting it all
+    // would never end for an endless iterator (`itertools.repeat(motor)`).
     let items: Vec<Bound<'_, PyAny>> = match obj.try_iter() {
-        Ok(it) => it.collect::<PyResult<_>>().map_err(|_| bad())?,
+        Ok(it) => it.take(3).collect::<PyResult<_>>().map_err(|_| bad())?,
         Err(_) => return Err(bad()),
     };
     match items.as_slice() {

@@ -157,7 +157,15 @@ fn swept_models(obj: &Bound<'_, PyAny>) -> PyResult<Swept<Model>> {
     }
     let py = obj.py();
     let np = py.import("numpy")?;
-    let arr = np.call_method1("asarray", (obj,))?;
+    // numpy refuses a ragged nesting (`[[m, [m]]]`) with a plain ValueError.
+    let arr = np.call_method1("asarray", (obj,)).map_err(|e| {
+        let shown = e.value(py).to_string();
+        to_py_err(Error::shape(
+            "model",
+            "a dip.Model, a rectangular (nested) sequence of them, or parameters (..., 8)",
+            format!("ragged ({shown})"),
+        ))
+    })?;
     let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
     if matches!(kind.as_str(), "f" | "i" | "u") {
         let raw = swept_raw(obj, "model", &[8])?;
