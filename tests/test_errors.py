@@ -451,6 +451,8 @@ FLOAT_ARGS = [
     ("n_hi", lambda: dip.min_gear_ratio(dip.Model.paper(), dip.Motor.paper(), n_hi=HUGE)),
     ("alpha", lambda: dip.tune_pid(*_lin_k(), 3.0, alpha=HUGE)),
     ("t_end", lambda: dip.simulate_batch(None, X0, HUGE, 1e-3, progress=False)),
+    ("n_lo", lambda: dip.min_gear_ratio_map([0.5], n_lo=HUGE)),
+    ("v_hi", lambda: dip.min_supply_map([0.5], v_hi=HUGE)),
 ]
 
 
@@ -493,6 +495,20 @@ def test_a_negative_count_is_named(name, call):
     assert "integer >= 0" in msg, msg
 
 
+@pytest.mark.parametrize(
+    "call",
+    [
+        lambda: dip.simulate_batch(None, X0, 0.01, 1e-3, executor=5, progress=False),
+        lambda: dip.region_of_attraction(a1=[0.1], a2=[0.1], t_end=0.01, executor=5),
+        lambda: dip.min_supply_map([0.5], t_end=0.01, executor=5),
+    ],
+)
+def test_an_executor_without_submit_is_a_type_error_naming_it(call):
+    with pytest.raises(TypeError, match=r"^executor must be an object with a submit method") as e:
+        call()
+    assert "not int" in str(e.value)
+
+
 BIG_WEIGHTS = [
     (
         "r",
@@ -510,6 +526,12 @@ BIG_WEIGHTS = [
     (
         "r",
         lambda **kw: dip.region_of_attraction(a1=[0.1], a2=[0.1], t_end=0.01, progress=False, **kw),
+    ),
+    (
+        "r",
+        lambda **kw: dip.region_of_attraction(
+            a1=[0.1], a2=[0.1], t_end=0.01, controller="lqr+pid", progress=False, **kw
+        ),
     ),
 ]
 
@@ -583,6 +605,14 @@ def test_responses_are_finite_or_an_error_naming_the_argument():
     # An ordinary frequency is the closed form.
     w, s = 3.0, 3.0j
     assert pid.frequency_response(w) == pytest.approx(2.0 + 1.0 / s + 0.5 * s / (0.01 * s + 1))
+
+
+def test_region_of_attraction_names_its_angles():
+    msg = expect(dip.InvalidParameterError, "a1[1]", dip.region_of_attraction, a1=[0.1, NAN])
+    assert "x0" not in msg
+    expect(dip.InvalidParameterError, "a2[0]", dip.region_of_attraction, a2=[INF])
+    expect(dip.InvalidParameterError, "a1", dip.region_of_attraction, a1=["x"])
+    expect(dip.InvalidParameterError, "m1", dip.min_gear_ratio_map, ["x"])
 
 
 def test_a_ragged_model_list_is_a_shape_error_naming_model():

@@ -550,6 +550,7 @@ def simulate_batch(
     SweepInterrupted
         On Ctrl-C; ``.result`` holds what finished.
     """
+    _check_executor(executor)
     spec = _core.batch_spec(
         model=model,
         x0=x0,
@@ -592,11 +593,9 @@ def tuned_pid(model: Model, K: Any = None, q: Any = None, r: Any = None) -> tupl
     from dip import experiments
 
     if K is None:
-        lin = model.linearize()
-        qd = (1.0, 0.0, 1.0, 0.0) if q is None else q
-        rd = (1.0, 1.0) if r is None else r
-        K = _core.lqr(lin.A, lin.B, np.diag(qd), np.diag(rd))[0]
-    pid, _target = experiments.tuned_pid(model, np.asarray(K, dtype=float))
+        # The batch's own design, so that bad weights are named q and r as passed here.
+        K = _core._design_lqr(model, q, r)
+    pid, _target = experiments.tuned_pid(model, _core._as_float_array(K, "K"))
     if pid is None:
         raise InvalidParameterError(
             "invalid pid = None: the PID tuner reaches none of its targets for this loop; "
@@ -636,6 +635,29 @@ class RegionOfAttraction(_ValueEquality):
             f"recovered={100 * self.fraction_recovered:.1f}%, "
             f"fell={100 * float(np.mean(self.fell)):.1f}%, "
             f"done={int(np.sum(self.result.done))}/{self.result.runs})"
+        )
+
+
+def _angles(a: Any, name: str) -> np.ndarray:
+    """A 1-D array of finite initial angles, every failure named ``name`` (``a1[3]``), not
+    ``x0``, which they become."""
+    a = _core._as_float_array(a, name)
+    if a.ndim != 1:
+        raise _core.ShapeError(f"{name} has shape {a.shape}: expected a 1-D array of angles")
+    bad = np.flatnonzero(~np.isfinite(a))
+    if bad.size:
+        i = int(bad[0])
+        raise InvalidParameterError(f"invalid {name}[{i}] = {a[i]}: expected a finite angle, rad")
+    return a
+
+
+def _check_executor(executor: Any) -> None:
+    """Refuses, naming it, an ``executor`` that cannot take tasks."""
+    if executor is not None and not callable(getattr(executor, "submit", None)):
+        raise TypeError(
+            "executor must be an object with a submit method (a "
+            "concurrent.futures.Executor, or a Dask Client's get_executor()), not "
+            f"{type(executor).__name__}"
         )
 
 
@@ -705,12 +727,10 @@ def region_of_attraction(
         raise InvalidParameterError(
             'invalid motors = given: expected None unless controller="motors"'
         )
+    _check_executor(executor)
     model = Model.uniform_rods() if model is None else model
-    a1 = np.linspace(-1.5, 1.5, 41) if a1 is None else np.asarray(a1, dtype=float)
-    a2 = np.linspace(-1.5, 1.5, 41) if a2 is None else np.asarray(a2, dtype=float)
-    for name, a in (("a1", a1), ("a2", a2)):
-        if a.ndim != 1:
-            raise _core.ShapeError(f"{name} has shape {a.shape}: expected a 1-D array of angles")
+    a1 = np.linspace(-1.5, 1.5, 41) if a1 is None else _angles(a1, "a1")
+    a2 = np.linspace(-1.5, 1.5, 41) if a2 is None else _angles(a2, "a2")
     x0 = np.zeros((a1.size, a2.size, 4))
     x0[..., 0] = a1[:, None]
     x0[..., 2] = a2[None, :]
@@ -823,10 +843,16 @@ def _min_holding(
     progress: Progress,
     executor: Executor | None,
 ) -> HoldingMap:
+    _check_executor(executor)
     motor = Motor.maxon_re25_gp32a() if motor is None else motor
-    if not (np.isfinite(lo) and lo > 0 and np.isfinite(hi) and hi > lo):
+    lo_name, hi_name = ("n_lo", "n_hi") if vary == "gear" else ("v_lo", "v_hi")
+    lo, hi = _core._as_real(lo, lo_name), _core._as_real(hi, hi_name)
+    tol = _core._as_real(tol, "tol")
+    if not (np.isfinite(lo) and lo > 0):
+        raise InvalidParameterError(f"invalid {lo_name} = {lo}: expected a finite number > 0")
+    if not (np.isfinite(hi) and hi > lo):
         raise InvalidParameterError(
-            f"invalid range = [{lo}, {hi}]: expected 0 < lo < hi, both finite"
+            f"invalid {hi_name} = {hi}: expected a finite number > {lo_name} = {lo}"
         )
     # feasibility::check_search_tol's rule (this search moves into Rust with issue 10).
     eps = float(np.finfo(float).eps)
@@ -835,8 +861,8 @@ def _min_holding(
             f"invalid tol = {tol}: expected a finite relative tolerance >= {eps:e} "
             "(the spacing of floats)"
         )
-    m1 = np.asarray(m1, dtype=float)
-    m2 = m1 if m2 is None else np.asarray(m2, dtype=float)
+    m1 = _core._as_float_array(m1, "m1")
+    m2 = m1 if m2 is None else _core._as_float_array(m2, "m2")
     try:
         m1, m2 = np.broadcast_arrays(m1, m2)
     except ValueError:
@@ -846,7 +872,7 @@ def _min_holding(
     shape = m1.shape
     f1, f2 = m1.ravel(), m2.ravel()
     n = f1.size
-    x0 = np.array([0.1, 0.0, 0.0, 0.0]) if x0 is None else np.asarray(x0, dtype=float)
+    x0 = np.array([0.1, 0.0, 0.0, 0.0]) if x0 is None else _core._as_float_array(x0, "x0")
     grid = lo * (hi / lo) ** (np.arange(_GRID + 1) / _GRID)
     upper = np.full(n, np.nan)
     lower = np.full(n, np.nan)

@@ -40,7 +40,57 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch_spec, m)?)?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(simd_isa, m)?)?;
+    m.add_function(wrap_pyfunction!(design_lqr, m)?)?;
+    m.add_function(wrap_pyfunction!(as_float_array, m)?)?;
+    m.add_function(wrap_pyfunction!(as_real, m)?)?;
     Ok(())
+}
+
+/// ``numpy.asarray(obj, dtype=float64)`` (a fresh C-ordered copy), every failure naming
+/// ``name``: the binding's conversion, for the Python-side functions (the maps).
+#[pyfunction(name = "_as_float_array")]
+fn as_float_array<'py>(
+    py: Python<'py>,
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let (shape, v) = float_array(obj, name)?;
+    PyArray1::from_vec(py, v).reshape(shape)
+}
+
+/// A real number as a float, every failure naming ``name``: the binding's conversion of
+/// number arguments, for the Python-side functions.
+#[pyfunction(name = "_as_real")]
+fn as_real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    real(obj, name)
+}
+
+/// The batch's LQR gain ``lqr(A, B, diag(q), diag(r))`` of ``model.linearize()`` (upright,
+/// generalized torques), default weights the batch's: what ``dip.sweep.tuned_pid`` designs
+/// on, with errors naming ``q`` and ``r`` as the caller passed them.
+#[pyfunction(name = "_design_lqr")]
+#[pyo3(signature = (model, q=None, r=None))]
+fn design_lqr<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    q: Option<&Bound<'py, PyAny>>,
+    r: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let q = q.map(|v| vector::<4>(v, "q")).transpose()?;
+    let r = r.map(|v| vector::<2>(v, "r")).transpose()?;
+    let k = crate::sweep::design_lqr(
+        &model.inner,
+        None,
+        &State::zeros(),
+        InputKind::Generalized,
+        q.unwrap_or(crate::sweep::DEFAULT_Q),
+        r.unwrap_or(crate::sweep::DEFAULT_R),
+    )
+    .py()?;
+    let rows: Vec<f64> = (0..2)
+        .flat_map(|i| (0..4).map(move |j| k[(i, j)]))
+        .collect();
+    PyArray1::from_vec(py, rows).reshape([2, 4])
 }
 
 /// Version of the spec dict's layout.
