@@ -265,7 +265,9 @@ class Motor:
         """``(t, current, rotor speed)`` of the motor alone from rest under a constant voltage
         (limited to the supply); ``locked=True`` holds the rotor still."""
     def voltage_for(self, torque: float, w: float) -> tuple[float, float]:
-        """``(V, delivered torque)`` of the static inverse model, V limited to the supply."""
+        """``(V, delivered torque)`` of the static inverse model, V limited to the supply.
+        InvalidParameterError naming ``torque`` or ``w`` if one is not finite, or ``w`` if
+        the back-EMF ``kb n w`` overflows."""
 
 @final
 class Pid:
@@ -307,7 +309,9 @@ class Pid:
     def tt(self) -> float | None:
         """Anti-windup tracking time constant, s (None: anti-windup off)."""
     def frequency_response(self, w: float) -> complex:
-        """``C(j w)`` of ``kp + ki/s + kd s/(tf s + 1)``, as a complex number."""
+        """``C(j w)`` of ``kp + ki/s + kd s/(tf s + 1)``, as a complex number (finite).
+        InvalidParameterError naming ``w`` if it is not finite, or 0 with an integral term
+        (its pole)."""
 
 @final
 class Trajectory:
@@ -494,6 +498,16 @@ def batch_spec(**kwargs: object) -> dict[str, object]:
     ``m2``, ``l1``, ``l2``, ``gear``, ``v_max``, ``settle_tol``, ``simd``), plus ``shape``
     (the broadcast batch shape), ``runs``, ``n_steps`` and ``samples`` (the most a run
     logs). Batch shapes that do not broadcast raise ShapeError naming both arguments."""
+
+def _design_lqr(model: Model, q: ArrayLike | None = None, r: ArrayLike | None = None) -> F64:
+    """The batch's LQR gain ``lqr(A, B, diag(q), diag(r))`` of ``model.linearize()``, errors
+    naming ``q`` and ``r``."""
+
+def _as_float_array(obj: object, name: str) -> F64:
+    """``numpy.asarray(obj, dtype=float64)``, every failure an error naming ``name``."""
+
+def _as_real(obj: object, name: str) -> float:
+    """A real number as a float, every failure an error naming ``name``."""
 
 def simd_isa() -> str:
     """The widest vector instruction set of this CPU, which ``simulate_batch(simd="auto")``

@@ -162,6 +162,8 @@ impl PyMotor {
     }
 
     /// ``(V, delivered torque)`` of the static inverse model, V limited to the supply.
+    /// InvalidParameterError naming ``torque`` or ``w`` if one is not finite, or ``w`` if
+    /// the back-EMF ``kb n w`` overflows.
     fn voltage_for(
         &self,
         #[pyo3(from_py_with = arg_f64::torque)] torque: f64,
@@ -298,7 +300,9 @@ impl PyPid {
         self.inner.tt
     }
 
-    /// ``C(j w)`` of ``kp + ki/s + kd s/(tf s + 1)``, as a complex number.
+    /// ``C(j w)`` of ``kp + ki/s + kd s/(tf s + 1)``, as a complex number (finite).
+    /// InvalidParameterError naming ``w`` if it is not finite, or 0 with an integral term
+    /// (its pole).
     fn frequency_response(
         &self,
         #[pyo3(from_py_with = arg_f64::w)] w: f64,

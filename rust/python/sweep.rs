@@ -46,8 +46,8 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
-/// ``numpy.asarray(obj, dtype=float64)`` (a fresh C-ordered copy), every failure naming
-/// ``name``: the binding's conversion, for the Python-side functions (the maps).
+// The bindings' array conversion (a fresh C-ordered copy), for the Python-side functions.
+/// ``numpy.asarray(obj, dtype=float64)``, every failure an error naming ``name``.
 #[pyfunction(name = "_as_float_array")]
 fn as_float_array<'py>(
     py: Python<'py>,
@@ -58,16 +58,17 @@ fn as_float_array<'py>(
     PyArray1::from_vec(py, v).reshape(shape)
 }
 
-/// A real number as a float, every failure naming ``name``: the binding's conversion of
-/// number arguments, for the Python-side functions.
+// The bindings' conversion of number arguments, for the Python-side functions.
+/// A real number as a float, every failure an error naming ``name``.
 #[pyfunction(name = "_as_real")]
 fn as_real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     real(obj, name)
 }
 
-/// The batch's LQR gain ``lqr(A, B, diag(q), diag(r))`` of ``model.linearize()`` (upright,
-/// generalized torques), default weights the batch's: what ``dip.sweep.tuned_pid`` designs
-/// on, with errors naming ``q`` and ``r`` as the caller passed them.
+// What dip.sweep.tuned_pid designs on (upright, generalized torques, the batch's default
+// weights), so that its errors name q and r as the caller passed them.
+/// The batch's LQR gain ``lqr(A, B, diag(q), diag(r))`` of ``model.linearize()``, errors
+/// naming ``q`` and ``r``.
 #[pyfunction(name = "_design_lqr")]
 #[pyo3(signature = (model, q=None, r=None))]
 fn design_lqr<'py>(
