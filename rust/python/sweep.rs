@@ -38,7 +38,58 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch_spec, m)?)?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(simd_isa, m)?)?;
+    m.add_function(wrap_pyfunction!(design_lqr, m)?)?;
+    m.add_function(wrap_pyfunction!(as_float_array, m)?)?;
+    m.add_function(wrap_pyfunction!(as_real, m)?)?;
     Ok(())
+}
+
+// The bindings' array conversion (a fresh C-ordered copy), for the Python-side functions.
+/// ``numpy.asarray(obj, dtype=float64)``, every failure an error naming ``name``.
+#[pyfunction(name = "_as_float_array")]
+fn as_float_array<'py>(
+    py: Python<'py>,
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let (shape, v) = float_array(obj, name)?;
+    PyArray1::from_vec(py, v).reshape(shape)
+}
+
+// The bindings' conversion of number arguments, for the Python-side functions.
+/// A real number as a float, every failure an error naming ``name``.
+#[pyfunction(name = "_as_real")]
+fn as_real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    real(obj, name)
+}
+
+// What dip.sweep.tuned_pid designs on (upright, generalized torques, the batch's default
+// weights), so that its errors name q and r as the caller passed them.
+/// The batch's LQR gain ``lqr(A, B, diag(q), diag(r))`` of ``model.linearize()``, errors
+/// naming ``q`` and ``r``.
+#[pyfunction(name = "_design_lqr")]
+#[pyo3(signature = (model, q=None, r=None))]
+fn design_lqr<'py>(
+    py: Python<'py>,
+    model: &PyModel,
+    q: Option<&Bound<'py, PyAny>>,
+    r: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, numpy::PyArray2<f64>>> {
+    let q = q.map(|v| vector::<4>(v, "q")).transpose()?;
+    let r = r.map(|v| vector::<2>(v, "r")).transpose()?;
+    let k = crate::sweep::design_lqr(
+        &model.inner,
+        None,
+        &State::zeros(),
+        InputKind::Generalized,
+        q.unwrap_or(crate::sweep::DEFAULT_Q),
+        r.unwrap_or(crate::sweep::DEFAULT_R),
+    )
+    .py()?;
+    let rows: Vec<f64> = (0..2)
+        .flat_map(|i| (0..4).map(move |j| k[(i, j)]))
+        .collect();
+    PyArray1::from_vec(py, rows).reshape([2, 4])
 }
 
 /// Version of the spec dict's layout.
@@ -94,10 +145,8 @@ fn get<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyA
 fn get_f64(d: &Bound<'_, PyDict>, key: &str) -> PyResult<Option<f64>> {
     get(d, key)?
         .map(|v| {
-            v.extract::<f64>().map_err(|_| {
-                let shown = v.repr().map(|r| r.to_string()).unwrap_or_default();
-                to_py_err(Error::invalid(key, shown, "a real number"))
-            })
+            v.extract::<f64>()
+                .map_err(|_| to_py_err(Error::invalid(key, shown_number(&v), REAL_RANGE)))
         })
         .transpose()
 }
@@ -157,7 +206,15 @@ fn swept_models(obj: &Bound<'_, PyAny>) -> PyResult<Swept<Model>> {
     }
     let py = obj.py();
     let np = py.import("numpy")?;
-    let arr = np.call_method1("asarray", (obj,))?;
+    // numpy refuses a ragged nesting (`[[m, [m]]]`) with a plain ValueError.
+    let arr = np.call_method1("asarray", (obj,)).map_err(|e| {
+        let shown = e.value(py).to_string();
+        to_py_err(Error::shape(
+            "model",
+            "a dip.Model, a rectangular (nested) sequence of them, or parameters (..., 8)",
+            format!("ragged ({shown})"),
+        ))
+    })?;
     let kind: String = arr.getattr("dtype")?.getattr("kind")?.extract()?;
     if matches!(kind.as_str(), "f" | "i" | "u") {
         let raw = swept_raw(obj, "model", &[8])?;
@@ -729,9 +786,9 @@ fn write_columns<'py>(
 fn run_batch<'py>(
     py: Python<'py>,
     spec: &Bound<'py, PyDict>,
-    start: usize,
-    stop: Option<usize>,
-    threads: Option<usize>,
+    #[pyo3(from_py_with = arg_count::start)] start: usize,
+    #[pyo3(from_py_with = arg_opt_count::stop)] stop: Option<usize>,
+    #[pyo3(from_py_with = arg_opt_count::threads)] threads: Option<usize>,
     out: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let batch = Batch::new(parse_spec(spec, true)?).py()?;
