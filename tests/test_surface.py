@@ -43,7 +43,10 @@ def test_stub_declares_exactly_what_the_extension_exports():
     """Every public name of dip._core is in the stub and every stub name exists."""
     top, members = _stub_names()
     exported = {n for n in dir(dip._core) if not n.startswith("_")} | {"__version__"}
-    assert top == exported
+    private = {n for n in top if n.startswith("_") and n != "__version__"}
+    assert top - private == exported
+    # The private helpers the Python layer calls are declared, and exist.
+    assert all(hasattr(dip._core, n) for n in private), private
     for cls, names in members.items():
         obj = getattr(dip._core, cls)
         public = {n for n in dir(obj) if not n.startswith("_")}
