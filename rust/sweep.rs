@@ -578,11 +578,25 @@ impl Batch {
     }
 
     fn run_error(&self, run: usize, error: Error) -> RunError {
-        RunError {
-            run,
-            index: self.index_of(run),
-            error,
-        }
+        let index = self.index_of(run);
+        let error = match (error, &self.spec.gear, &self.lookups.gear) {
+            // The motors' gear ratio `n` is the caller's swept `gear` here.
+            (
+                Error::InvalidParameter {
+                    name,
+                    value,
+                    expected,
+                },
+                Some(g),
+                Some(l),
+            ) if name == "n" => Error::InvalidParameter {
+                name: element_name(g, l.offset(&index)),
+                value,
+                expected,
+            },
+            (e, _, _) => e,
+        };
+        RunError { run, index, error }
     }
 
     /// The LQR gain of each distinct design among `runs`, designed in parallel; a failure
@@ -662,25 +676,7 @@ impl Batch {
                 r: self.spec.r.values[lk.r.offset(&index)],
             })
         };
-        setup()
-            .map_err(|e| match (e, &self.spec.gear, &lk.gear) {
-                // The motors' gear ratio `n` is the caller's swept `gear` here.
-                (
-                    Error::InvalidParameter {
-                        name,
-                        value,
-                        expected,
-                    },
-                    Some(g),
-                    Some(l),
-                ) if name == "n" => Error::InvalidParameter {
-                    name: element_name(g, l.offset(&index)),
-                    value,
-                    expected,
-                },
-                (e, _, _) => e,
-            })
-            .map_err(|e| self.run_error(run, e))
+        setup().map_err(|e| self.run_error(run, e))
     }
 
     /// Runs `runs` (a range of flat run indices) on `threads` threads (`None`: one per core),
@@ -1296,6 +1292,21 @@ mod tests {
         assert_eq!(e.run, 0);
         assert!(
             matches!(&e.error, Error::InvalidParameter { name, .. } if name == "dt"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_gear_ratio_that_overflows_the_fold_is_named_as_the_swept_gear() {
+        let mut base = SimConfig::new(0.01, 1e-5);
+        base.motors = Some([Motor::maxon_re25_gp32a(); 2]);
+        base.input = InputKind::Joint;
+        let mut spec = BatchSpec::new(Model::paper(), State::zeros(), base);
+        spec.gear = Some(Swept::new("gear", vec![2], vec![86.0, 1e150]).unwrap());
+        let e = Batch::new(spec).unwrap().run(None).unwrap_err();
+        assert_eq!(e.run, 1);
+        assert!(
+            matches!(&e.error, Error::InvalidParameter { name, .. } if name == "gear[1]"),
             "{e}"
         );
     }
