@@ -33,5 +33,14 @@ def test_ci_runs_the_readmes_test_command_with_its_pins():
     assert command in ci
     pins = (README.parent / "tests" / "constraints.txt").read_text().splitlines()
     pinned = {ln.split("==")[0].lower() for ln in pins if "==" in ln}
-    for extra in ("pytest", "control", "scipy", "sympy", "matplotlib", "hypothesis", "numpy"):
+    for extra in (
+        "pytest",
+        "control",
+        "scipy",
+        "sympy",
+        "matplotlib",
+        "hypothesis",
+        "numpy",
+        "mypy",
+    ):
         assert extra in pinned, extra
