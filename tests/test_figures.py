@@ -1,9 +1,9 @@
 """The figures carry what they promise (issue 9): checked on the artists, Agg backend."""
 
+import matplotlib
 import numpy as np
 import pytest
 
-matplotlib = pytest.importorskip("matplotlib")
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt

@@ -595,8 +595,9 @@ def test_stub_signatures_name_the_compiled_parameters(name):
 
 
 def test_mypy_stubtest_finds_the_stub_consistent_with_the_extension(tmp_path):
-    """The check pydantic-core runs on its hand-written stub (skipped without mypy)."""
-    pytest.importorskip("mypy.stubtest")
+    """The check pydantic-core runs on its hand-written stub (mypy is a test dependency)."""
+    import mypy.stubtest  # noqa: F401
+
     # Type aliases exist only for type checkers; pyo3 adds __all__ to every module.
     allow = tmp_path / "allowlist.txt"
     allow.write_text(

@@ -1233,7 +1233,6 @@ def test_simulate(model, x0, inputs):
     run(c, lambda: dip.simulate(model, x0, t_end, dt, **kw), check)
 
 
-@pytest.mark.skipif(not hasattr(dip, "simulate_batch"), reason="dip.simulate_batch not there yet")
 @COSTLY_SETTINGS
 @given(
     model=models(), x0=st.one_of(array_arg((4,), p_bad=0.0), array_arg((3, 4))), inputs=sim_inputs()
@@ -1420,7 +1419,6 @@ _LIN_M = RODS.with_motors(MAXON).linearize(input="joint")
 _K_M = dip.lqr(_LIN_M.A, _LIN_M.B, np.diag([1.0, 0, 1, 0]), np.eye(2))[0]
 
 
-@pytest.mark.skipif(not hasattr(dip, "tune_pid"), reason="dip.tune_pid not there yet")
 @COSTLY_SETTINGS
 @given(
     which=st.booleans(),

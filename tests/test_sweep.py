@@ -251,7 +251,8 @@ def test_thread_counts_and_process_pool_give_the_same_arrays(local):
 
 
 def test_a_dask_cluster_gives_the_same_arrays(local):
-    distributed = pytest.importorskip("distributed")
+    import distributed  # a test dependency: missing, it must fail, not skip
+
     with (
         distributed.LocalCluster(
             n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
@@ -442,7 +443,6 @@ def _cli(*args, cwd):
 
 
 def test_cli_sweep_roa_writes_the_map_and_refuses_to_overwrite(tmp_path):
-    pytest.importorskip("matplotlib")
     args = ("roa", "--out", "o", "--points", "7", "--t-end", "2", "--threads", "2")
     res = _cli(*args, cwd=tmp_path)
     assert res.returncode == 0, res.stderr
