@@ -7,6 +7,8 @@ and the largest one per label is printed at the end of the run (`pytest -q` show
 terminal summary), which is where the numbers in the test report come from.
 """
 
+import sys
+
 import numpy as np
 import pytest
 from scipy.optimize import linear_sum_assignment
@@ -71,6 +73,11 @@ def assert_printed(actual, printed, decimals) -> None:
 
 
 def pytest_terminal_summary(terminalreporter):
+    props = sys.modules.get("test_properties") or sys.modules.get("tests.test_properties")
+    if props is not None and props.COUNTS:
+        terminalreporter.section("property tests: inputs per entry point")
+        for line in props.report_lines():
+            terminalreporter.write_line(line)
     if _MEASURED:
         terminalreporter.section("largest relative differences measured")
         for label in sorted(_MEASURED):

@@ -1736,8 +1736,10 @@ def test_fault_dlqr_weights_at_the_underflow_threshold():
 # --------------------------------------------------------------------------------------------
 
 
-def test_zz_report():
-    """Prints inputs tried per entry point, outcomes, time per test and (survey mode) faults."""
+def report_lines() -> list[str]:
+    """Inputs tried per entry point, outcomes, time per test and (survey mode) faults: printed
+    in the terminal summary by conftest.py (a report, not a test), and written to
+    ``$DIP_PROPS_REPORT`` when that is set."""
     lines = ["", "inputs tried per entry point and how the API answered:"]
     for entry in sorted(COUNTS):
         o = OUTCOMES[entry]
@@ -1754,9 +1756,11 @@ def test_zz_report():
             lines.append(
                 f"  [{entry}] x{count}: {kind}\n      -> {what[:300]}\n      e.g. {case[:700]}"
             )
-    with open(os.environ.get("DIP_PROPS_REPORT", os.devnull), "w") as fh:
-        fh.write("\n".join(lines) + "\n")
-    sys.__stdout__.write("\n".join(lines) + "\n")
+    report = os.environ.get("DIP_PROPS_REPORT")
+    if report:
+        with open(report, "w") as fh:
+            fh.write("\n".join(lines) + "\n")
+    return lines
 
 
 # Faults these tests found that are not fixed yet (issue 5 is still open). Each test stays
