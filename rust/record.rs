@@ -5,8 +5,8 @@ use crate::error::{Error, Result};
 
 /// The most samples one run may log: 9 values each (`t`, `x`, `u`, `torque`; 13 with motors,
 /// which log `current` and `voltage` too), so about 4.5 GiB (6.5 GiB with motors). A log that
-/// is allowed but does not fit in memory is refused when it is allocated (see
-/// [`log_buffers`]), before the run starts.
+/// is allowed but does not fit in memory is refused when it is allocated, before the run
+/// starts, with the size it would need.
 pub const MAX_SAMPLES: usize = 1 << 26;
 
 /// The samples a run of `n_steps` logs every `log_every` steps (its first and last state
