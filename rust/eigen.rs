@@ -1,8 +1,8 @@
 //! Eigenvalues of a real square matrix: balancing (LAPACK's `dgebal`), scaling to unit size,
 //! and the diagonal blocks of the real Schur form from the crate's `schur` module.
 
-use crate::linear::pow2;
 use crate::schur::real_schur;
+use crate::state_space::pow2;
 use nalgebra::{Complex, DMatrix};
 
 /// Balancing as LAPACK's `dgebal` (job 'S', scaling only): `D^-1 M D` with `D` diagonal,

@@ -11,8 +11,8 @@
 //!   (`M1 = t1 - t2`, `M2 = t2`), chosen by [`model::InputKind`].
 //!
 //! Stages, each usable alone: [`model`] (parameters, dynamics, energy) ->
-//! [`linearize`] (exact Jacobians) -> [`linear`] (`LinearModel`: poles, controllability,
-//! transfer functions) -> [`lqr`] (continuous and discrete Riccati, gains) ->
+//! [`linearize`] (exact Jacobians of the nonlinear model) -> [`state_space`] (`LinearModel`:
+//! poles, controllability, transfer functions) -> [`lqr`] (continuous and discrete Riccati, gains) ->
 //! [`integrate`] (RK4) -> [`sim`] (closed-loop simulation with a sampled controller).
 
 // Index loops are the clearest way to write small dense numerics; keep them.
@@ -26,7 +26,6 @@ pub mod fastmath;
 pub mod feasibility;
 pub mod integrate;
 pub mod lanes;
-pub mod linear;
 pub mod linearize;
 pub mod lockstep;
 pub mod lqr;
@@ -39,6 +38,7 @@ pub mod pool;
 pub mod record;
 mod schur;
 pub mod sim;
+pub mod state_space;
 pub mod summary;
 pub mod sweep;
 pub mod tune;

@@ -6,8 +6,8 @@
 //! so [`jacobians`] works everywhere; [`linearize`] additionally checks for an equilibrium.
 
 use crate::error::{check_finite, Error, Result};
-use crate::linear::LinearModel;
 use crate::model::{InputKind, Model, State, Vec2};
+use crate::state_space::LinearModel;
 use nalgebra::{DMatrix, Matrix2, Matrix4, Matrix4x2};
 
 /// `(A, B)` = `(df/dx, df/du)` at state `x` and input `u` of kind `kind`.
@@ -238,7 +238,7 @@ mod tests {
             InputKind::Generalized,
         )
         .unwrap();
-        let printed = crate::linear::fixtures::paper_printed();
+        let printed = crate::state_space::fixtures::paper_printed();
         let (a, b) = (printed.a, printed.b);
         assert!((&lin.a - a).abs().max() < 1e-12, "{}", lin.a);
         assert!((&lin.b - b).abs().max() < 1e-12, "{}", lin.b);

@@ -34,8 +34,8 @@
 //! stable; otherwise [`Error::Riccati`] says why. Stabilizability is checked first, by the
 //! PBH test ([`check_stabilizable`]), so an unreachable unstable mode gets its own error.
 
-use crate::linear::eigenvalues;
 use crate::lyapunov::{solve_lyapunov, solve_stein};
+use crate::state_space::eigenvalues;
 use nalgebra::{Cholesky, Complex, DMatrix, Dyn, SymmetricEigen, SVD};
 
 use crate::error::{Error, Result};

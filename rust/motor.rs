@@ -362,8 +362,9 @@ pub fn step_response(
     if !jacobian.iter().all(|v| v.is_finite()) {
         return Err(no_step());
     }
-    let poles = crate::linear::eigenvalues(&nalgebra::DMatrix::from_row_slice(2, 2, &jacobian))
-        .ok_or_else(no_step)?;
+    let poles =
+        crate::state_space::eigenvalues(&nalgebra::DMatrix::from_row_slice(2, 2, &jacobian))
+            .ok_or_else(no_step)?;
     // The motor is passive (R, B >= 0): its poles have Re <= 0. A lightly damped rotor whose
     // imaginary part is 1e136 leaves the real part below rounding, and a computed Re > 0
     // would make rk4_step_limit skip the pole (no limit at all, then samples overflow).

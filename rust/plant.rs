@@ -7,9 +7,9 @@
 
 use crate::error::{Error, Result};
 use crate::integrate::rk4_step_limit;
-use crate::linear::eigenvalues;
 use crate::model::{check_mass_matrix, InputKind, Model, State, Vec2};
 use crate::motor::Motor;
+use crate::state_space::eigenvalues;
 use nalgebra::{DMatrix, SVector};
 
 /// What the simulator needs of a plant with `N` states (the first four are always

@@ -69,9 +69,9 @@
 //! comes out as a PI, and the derivative appears only above about 15-20 rad/s.
 
 use crate::error::{check_positive, Error, Result};
-use crate::linear::{eigenvalues, LinearModel};
 use crate::motor::Motor;
 use crate::pid::Pid;
+use crate::state_space::{eigenvalues, LinearModel};
 use nalgebra::{Complex, DMatrix, DVector};
 
 /// The fixed ratios of the PID family: `Ti = alpha Td`, derivative filter `tf = Td / N`.
@@ -767,7 +767,7 @@ mod tests {
     }
 
     fn paper() -> (LinearModel, DMatrix<f64>) {
-        let lin = crate::linear::fixtures::paper_printed();
+        let lin = crate::state_space::fixtures::paper_printed();
         let q = lin.c.transpose() * &lin.c;
         let k = crate::lqr::lqr(&lin.a, &lin.b, &q, &DMatrix::identity(2, 2))
             .unwrap()

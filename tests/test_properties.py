@@ -1598,7 +1598,7 @@ def test_fault_step_response_returns_nan_for_a_tiny_rotor_inertia():
 def test_fault_poles_fail_on_a_badly_scaled_linearization():
     """A valid model with lumped coefficients 18 decades apart, linearized at [0, 0, 1, 0]:
     `LinearModel.poles()` raises "invalid A = a matrix whose QR iteration did not converge"
-    (rust/linear.rs `eigenvalues`, no balancing before nalgebra's Schur iteration), where
+    (rust/state_space.rs `eigenvalues`, no balancing before nalgebra's Schur iteration), where
     numpy.linalg.eigvals gives [-3.0e8, 9.9e7, -5.6e-10, 1.4e-11]. Balancing (or a larger
     iteration budget) should make poles() return; the message names `A`, which the caller of
     linearize never passed."""
@@ -1671,7 +1671,7 @@ def test_fault_first_named_argument_is_one_that_is_wrong():
 def test_fault_tune_pid_overflowing_closed_loop_names_K():
     """dip.tune_pid with a finite K whose B K overflows failed with "invalid A[1, 0] = inf"
     (LinearModel.closed_loop passed A - B K to LinearModel.new, which names its own A). The
-    caller passed K: rust/linear.rs `closed_loop` now names it."""
+    caller passed K: rust/state_space.rs `closed_loop` now names it."""
     K = np.array([[-1e308, 1.42e139, -1.1e200, -1e308], [1e300, 1e300, 9.3e28, 0.0]])
     with pytest.raises(dip.InvalidParameterError) as info:
         dip.tune_pid(_LIN, K, 9.235)

@@ -3,8 +3,8 @@
 use super::convert::*;
 use super::value::{hash_floats, short_float};
 use crate::error::Error;
-use crate::linear::LinearModel as RsLinear;
 use crate::model::InputKind;
+use crate::state_space::LinearModel as RsLinear;
 use crate::{discretize, lqr};
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2, PyArray3, PyArrayMethods};
