@@ -10,8 +10,8 @@
 
 use nalgebra::DMatrix;
 
+use crate::dense::{check_all_entries, check_input, check_square};
 use crate::error::{check_finite_matrix, check_positive, Error, Result};
-use crate::lqr::{check_all_entries, check_input, check_square};
 
 /// Zero-order-hold discretization of `x' = A x + B u` with sample time `dt` (seconds).
 ///

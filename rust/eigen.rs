@@ -1,8 +1,8 @@
 //! Eigenvalues of a real square matrix: balancing (LAPACK's `dgebal`), scaling to unit size,
 //! and the diagonal blocks of the real Schur form from the crate's `schur` module.
 
+use crate::dense::pow2_floor;
 use crate::schur::real_schur;
-use crate::state_space::pow2;
 use nalgebra::{Complex, DMatrix};
 
 /// Balancing as LAPACK's `dgebal` (job 'S', scaling only): `D^-1 M D` with `D` diagonal,
@@ -107,7 +107,7 @@ pub fn eigenvalues(m: &DMatrix<f64>) -> Option<Vec<Complex<f64>>> {
     let unit = if amax == 0.0 || (1e-150..=1e150).contains(&amax) {
         1.0
     } else {
-        pow2(amax)
+        pow2_floor(amax)
     };
     if unit != 1.0 {
         m /= unit;

@@ -19,6 +19,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod control;
+mod dense;
 pub mod discretize;
 pub mod eigen;
 pub mod error;
@@ -36,6 +37,7 @@ pub mod pid;
 pub mod plant;
 pub mod pool;
 pub mod record;
+pub mod riccati;
 mod schur;
 pub mod sim;
 pub mod state_space;

@@ -1,6 +1,7 @@
 //! Linear state-space models `x' = A x + B u`, `y = C x + D u`: poles, controllability,
 //! observability and the transfer-function matrix, for any size.
 
+use crate::dense::pow2_floor;
 pub use crate::eigen::eigenvalues;
 use crate::error::{check_finite_matrix, Error, Result};
 use nalgebra::{Complex, DMatrix, SVD};
@@ -44,7 +45,7 @@ pub fn rank(m: &DMatrix<f64>) -> Option<usize> {
     if amax == 0.0 {
         return Some(0);
     }
-    let unit = m / pow2(amax);
+    let unit = m / pow2_floor(amax);
     let sv = SVD::try_new(
         unit,
         false,
@@ -55,13 +56,6 @@ pub fn rank(m: &DMatrix<f64>) -> Option<usize> {
     .singular_values;
     let tol = sv.max() * (m.nrows().max(m.ncols()) as f64) * f64::EPSILON;
     Some(sv.iter().filter(|&&s| s > tol).count())
-}
-
-/// A power of two within a factor 2 of `x > 0`, kept a normal number (dividing by it is
-/// exact). Rounding `log2` up could give 2^1024 = inf for entries near `f64::MAX`, and
-/// everything divided by it 0.
-pub(crate) fn pow2(x: f64) -> f64 {
-    2f64.powi((x.log2().floor() as i32).clamp(-1022, 1023))
 }
 
 /// Which Krylov matrix: controllability `[B, AB, ...]` or observability `[C; CA; ...]`.
@@ -102,13 +96,13 @@ fn scaled_krylov(a: &DMatrix<f64>, start: &DMatrix<f64>, kind: Krylov) -> DMatri
     // ||A||_2 <= n max|a_ij|: two exact divisions, neither of which can overflow.
     let s = a.amax();
     let a = if s > 0.0 {
-        a / pow2(s) / pow2(a.nrows() as f64) / 2.0
+        a / pow2_floor(s) / pow2_floor(a.nrows() as f64) / 2.0
     } else {
         a.clone()
     };
     let t = start.amax();
     let start = if t > 0.0 {
-        start / pow2(t)
+        start / pow2_floor(t)
     } else {
         start.clone()
     };
