@@ -18,6 +18,7 @@
 // Index loops are the clearest way to write small dense numerics; keep them.
 #![allow(clippy::needless_range_loop)]
 
+mod coefficient_range;
 pub mod control;
 mod dense;
 pub mod discretize;
