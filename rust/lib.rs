@@ -30,6 +30,7 @@ pub mod integrate;
 pub mod lanes;
 pub mod linearize;
 pub mod lockstep;
+pub mod loop_shaping;
 pub mod lqr;
 mod lyapunov;
 pub mod model;
