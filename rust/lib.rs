@@ -11,14 +11,16 @@
 //!   (`M1 = t1 - t2`, `M2 = t2`), chosen by [`model::InputKind`].
 //!
 //! Stages, each usable alone: [`model`] (parameters, dynamics, energy) ->
-//! [`linearize`] (exact Jacobians) -> [`linear`] (`LinearModel`: poles, controllability,
-//! transfer functions) -> [`lqr`] (continuous and discrete Riccati, gains) ->
+//! [`linearize`] (exact Jacobians of the nonlinear model) -> [`state_space`] (`LinearModel`:
+//! poles, controllability, transfer functions) -> [`lqr`] (continuous and discrete Riccati, gains) ->
 //! [`integrate`] (RK4) -> [`sim`] (closed-loop simulation with a sampled controller).
 
 // Index loops are the clearest way to write small dense numerics; keep them.
 #![allow(clippy::needless_range_loop)]
 
+mod coefficient_range;
 pub mod control;
+mod dense;
 pub mod discretize;
 pub mod eigen;
 pub mod error;
@@ -26,9 +28,9 @@ pub mod fastmath;
 pub mod feasibility;
 pub mod integrate;
 pub mod lanes;
-pub mod linear;
 pub mod linearize;
 pub mod lockstep;
+pub mod loop_shaping;
 pub mod lqr;
 mod lyapunov;
 pub mod model;
@@ -37,8 +39,10 @@ pub mod pid;
 pub mod plant;
 pub mod pool;
 pub mod record;
+pub mod riccati;
 mod schur;
 pub mod sim;
+pub mod state_space;
 pub mod summary;
 pub mod sweep;
 pub mod tune;
