@@ -37,15 +37,25 @@ pub enum Status {
     Interrupted { t: f64 },
 }
 
+/// The status names, indexed by [`Status::code`]: the one table that the batch results'
+/// int8 codes, `Trajectory.status` and Python's `dip.sweep.STATUS_NAMES` all read.
+pub const STATUS_NAMES: [&str; 4] = ["completed", "non_finite", "angle_limit", "interrupted"];
+
 impl Status {
+    /// The status as a small integer (an index into [`STATUS_NAMES`]): what a batch result
+    /// stores per run.
+    pub fn code(&self) -> i8 {
+        match self {
+            Status::Completed => 0,
+            Status::NonFinite { .. } => 1,
+            Status::AngleLimit { .. } => 2,
+            Status::Interrupted { .. } => 3,
+        }
+    }
+
     /// Short name: `"completed"`, `"non_finite"`, `"angle_limit"` or `"interrupted"`.
     pub fn name(&self) -> &'static str {
-        match self {
-            Status::Completed => "completed",
-            Status::NonFinite { .. } => "non_finite",
-            Status::AngleLimit { .. } => "angle_limit",
-            Status::Interrupted { .. } => "interrupted",
-        }
+        STATUS_NAMES[self.code() as usize]
     }
 
     /// A sentence for people.
@@ -91,8 +101,9 @@ pub struct SimConfig {
     pub pid: Option<[Pid; 2]>,
     /// DC motors at the joints; `None`: ideal torque actuators.
     pub motors: Option<[Motor; 2]>,
-    /// Initial armature currents with motors, A (default zero).
-    pub i0: Vec2,
+    /// Initial armature currents with motors, A (`None`: zero). Refused without motors:
+    /// there are no currents to start from.
+    pub i0: Option<Vec2>,
 }
 
 impl SimConfig {
@@ -111,7 +122,7 @@ impl SimConfig {
             input: InputKind::Generalized,
             pid: None,
             motors: None,
-            i0: Vec2::zeros(),
+            i0: None,
         }
     }
 }
@@ -260,6 +271,19 @@ pub(crate) fn time_grid(t_end: f64, dt: f64, control_dt: Option<f64>) -> Result<
     Ok((n_steps, control_every))
 }
 
+/// Refuses initial currents without motors: there are none to start, and dropping the
+/// caller's `i0` silently would hide a mistake.
+pub fn check_i0(cfg: &SimConfig) -> Result<()> {
+    if cfg.i0.is_some() && cfg.motors.is_none() {
+        return Err(Error::invalid(
+            "i0",
+            "given",
+            "None without motors (there are no currents)",
+        ));
+    }
+    Ok(())
+}
+
 fn check(model: &Model, x0: &State, cfg: &SimConfig) -> Result<Checked> {
     check_finite("x0", x0.as_slice())?;
     let (n_steps, control_every) = time_grid(cfg.t_end, cfg.dt, cfg.control_dt)?;
@@ -306,7 +330,9 @@ fn check(model: &Model, x0: &State, cfg: &SimConfig) -> Result<Checked> {
             m.validate()?;
         }
     }
-    check_finite("i0", cfg.i0.as_slice())?;
+    if let Some(i0) = &cfg.i0 {
+        check_finite("i0", i0.as_slice())?;
+    }
     let angle_limit = match cfg.angle_limit {
         None => f64::INFINITY,
         Some(a) => {
@@ -546,6 +572,7 @@ impl<const N: usize, P: Plant<N>> Simulator<N, P> {
 impl Simulator<4, RigidPlant> {
     /// A run of the bare links (`cfg.motors` must be `None`).
     pub fn new(model: &Model, x0: &State, cfg: &SimConfig) -> Result<Self> {
+        check_i0(cfg)?;
         let c = check(model, x0, cfg)?;
         if cfg.motors.is_some() {
             return Err(Error::invalid(
@@ -568,7 +595,8 @@ impl Simulator<6, MotorPlant> {
     ) -> Result<Self> {
         let c = check(model, x0, cfg)?;
         let plant = MotorPlant::new(model, motors)?;
-        let x = SVector::<f64, 6>::from([x0[0], x0[1], x0[2], x0[3], cfg.i0[0], cfg.i0[1]]);
+        let i0 = cfg.i0.unwrap_or_else(Vec2::zeros);
+        let x = SVector::<f64, 6>::from([x0[0], x0[1], x0[2], x0[3], i0[0], i0[1]]);
         Simulator::build(plant, x, cfg, c, true)
     }
 }
@@ -650,6 +678,33 @@ pub fn simulate_with(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn i0_without_motors_is_refused_by_the_core() {
+        let mut cfg = SimConfig::new(1e-4, 1e-5);
+        cfg.i0 = Some(Vec2::new(0.1, 0.0));
+        let e = simulate(&Model::paper(), &State::zeros(), &cfg).unwrap_err();
+        assert!(e.to_string().contains("i0"), "{e}");
+        let e = Run::new(&Model::paper(), &State::zeros(), &cfg).unwrap_err();
+        assert!(e.to_string().contains("i0"), "{e}");
+        cfg.motors = Some([Motor::maxon_re25_gp32a(); 2]);
+        let traj = simulate(&Model::paper(), &State::zeros(), &cfg).unwrap();
+        assert_eq!(traj.current[0], 0.1);
+    }
+
+    #[test]
+    fn status_codes_index_the_names() {
+        let all = [
+            Status::Completed,
+            Status::NonFinite { t: 0.0 },
+            Status::AngleLimit { t: 0.0, joint: 1 },
+            Status::Interrupted { t: 0.0 },
+        ];
+        for (i, s) in all.iter().enumerate() {
+            assert_eq!(s.code() as usize, i);
+            assert_eq!(STATUS_NAMES[i], s.name());
+        }
+    }
 
     fn energy_drift(dt: f64) -> f64 {
         let m = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();

@@ -52,14 +52,9 @@ impl Outcome {
     }
 }
 
-/// `0` completed, `1` non-finite, `2` angle limit, `3` interrupted.
+/// The run's [`Status::code`] (an index into [`crate::sim::STATUS_NAMES`]).
 pub fn status_code(status: &Status) -> i8 {
-    match status {
-        Status::Completed => 0,
-        Status::NonFinite { .. } => 1,
-        Status::AngleLimit { .. } => 2,
-        Status::Interrupted { .. } => 3,
-    }
+    status.code()
 }
 
 /// `|e|²`, summed in index order (one formula for single runs and lanes).

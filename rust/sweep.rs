@@ -378,6 +378,7 @@ impl Batch {
         if spec.log_every == Some(0) {
             return Err(Error::invalid("log_every", 0, "an integer >= 1"));
         }
+        crate::sim::check_i0(base)?;
         if base.motors.is_none() {
             for (name, given) in [
                 ("gear", spec.gear.is_some()),
@@ -1298,6 +1299,16 @@ mod tests {
             matches!(&e.error, Error::InvalidParameter { name, .. } if name == "dt"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn a_batch_refuses_i0_without_motors_as_a_single_run_does() {
+        let mut base = SimConfig::new(0.01, 1e-3);
+        base.i0 = Some(Vec2::new(0.1, 0.0));
+        let single = Run::new(&Model::paper(), &State::zeros(), &base).unwrap_err();
+        let batch = Batch::new(BatchSpec::new(Model::paper(), State::zeros(), base)).unwrap_err();
+        assert_eq!(batch, single);
+        assert!(matches!(batch, Error::InvalidParameter { ref name, .. } if name == "i0"));
     }
 
     #[test]

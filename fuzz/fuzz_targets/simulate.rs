@@ -111,7 +111,7 @@ impl<'a> Arbitrary<'a> for Case {
         if u.ratio(1u8, 3)? {
             cfg.motors = Some([motor(u)?, motor(u)?]);
             if bool::arbitrary(u)? {
-                cfg.i0 = Vec2::from(<[F; 2]>::arbitrary(u)?.map(|f| f.0));
+                cfg.i0 = Some(Vec2::from(<[F; 2]>::arbitrary(u)?.map(|f| f.0)));
             }
         }
         Ok(Case { model, x0, cfg })

@@ -342,16 +342,7 @@ pub(crate) fn py_simulate(
     cfg.u_max = u_max.map(input_limit).transpose()?;
     cfg.pid = pid.map(pid_pair).transpose()?;
     cfg.motors = motors.map(motor_pair).transpose()?;
-    if let Some(i) = i0 {
-        if cfg.motors.is_none() {
-            return Err(to_py_err(Error::invalid(
-                "i0",
-                "given",
-                "None without motors (there are no currents)",
-            )));
-        }
-        cfg.i0 = vec2(i, "i0")?;
-    }
+    cfg.i0 = i0.map(|i| vec2(i, "i0")).transpose()?;
     let m = model.inner;
     let mut poll = SignalPoll::default();
     let result = py.detach(|| simulate_with(&m, &x0, &cfg, &mut || poll.stop()));

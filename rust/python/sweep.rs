@@ -334,16 +334,7 @@ fn parse_spec(d: &Bound<'_, PyDict>, derived_ok: bool) -> PyResult<BatchSpec> {
     base.u_max = get(d, "u_max")?.map(|obj| input_limit(&obj)).transpose()?;
     base.pid = get(d, "pid")?.map(|p| pids_of(&p)).transpose()?;
     base.motors = get(d, "motors")?.map(|m| motors_of(&m)).transpose()?;
-    if let Some(i) = get(d, "i0")? {
-        if base.motors.is_none() {
-            return Err(to_py_err(Error::invalid(
-                "i0",
-                "given",
-                "None without motors (there are no currents)",
-            )));
-        }
-        base.i0 = vec2(&i, "i0")?;
-    }
+    base.i0 = get(d, "i0")?.map(|i| vec2(&i, "i0")).transpose()?;
 
     let rods: Vec<(&str, Option<Bound<'_, PyAny>>)> = ["m1", "m2", "l1", "l2"]
         .into_iter()
@@ -471,7 +462,7 @@ fn spec_dict<'py>(py: Python<'py>, batch: &Batch) -> PyResult<Bound<'py, PyDict>
     let opt2 = |v: Option<Vec2>| v.map(|v| vec_to_py(py, v.as_slice()));
     d.set_item("u_ref", opt2(base.u_ref))?;
     d.set_item("u_max", opt2(base.u_max))?;
-    d.set_item("i0", opt2(base.motors.map(|_| base.i0)))?;
+    d.set_item("i0", opt2(base.i0))?;
     match &base.pid {
         None => d.set_item("pid", py.None())?,
         Some(p) => {
