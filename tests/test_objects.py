@@ -518,12 +518,26 @@ def test_every_public_object_of_the_extension_has_its_stub_docstring(name):
     assert doc == stub_doc[name], f"{name}: the stub and the compiled docstring differ"
 
 
+def _stub_constants():
+    """The module-level names the stub annotates (the core's tables: ``STATUS_NAMES``, ...)."""
+    tree = ast.parse(STUB.read_text())
+    return {
+        node.target.id
+        for node in tree.body
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)
+    }
+
+
 def test_every_public_name_of_the_extension_is_documented_in_the_stub():
     docs, _ = _stub_docs()
+    constants = _stub_constants()
     for name in dir(dip._core):
         if name.startswith("_"):
             continue
         obj = getattr(dip._core, name)
+        if name in constants:
+            assert not callable(obj), f"{name}: a function or class, stub it as one"
+            continue
         assert name in docs, name
         if isinstance(obj, type) and not issubclass(obj, BaseException):
             for member in vars(obj):

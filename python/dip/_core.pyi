@@ -490,6 +490,16 @@ def loop_response(
     the PID of that joint is tuned on. A complex for a scalar ``w``, else an array of its
     shape."""
 
+# The core's tables, which the Python package reads rather than repeats.
+#: Status names indexed by the int8 ``status`` code of a batch result.
+STATUS_NAMES: tuple[str, ...]
+#: ``diag(Q)`` and ``diag(R)`` of the batch's LQR design and cost when ``q``/``r`` are None.
+DEFAULT_Q: tuple[float, float, float, float]
+DEFAULT_R: tuple[float, float]
+#: Every column of a batch result, in order: ``(name, trailing shape, dtype, fill, logged)``;
+#: ``None`` in the shape is the samples axis; ``logged`` columns come only with ``log_every``.
+RESULT_COLUMNS: tuple[tuple[str, tuple[int | None, ...], str, float | int | bool, bool], ...]
+
 def batch_spec(**kwargs: object) -> dict[str, object]:
     """The description of a batch as a plain, picklable dict (numpy arrays, numbers, strings),
     checked: the arguments of ``dip.simulate_batch`` without its sweep controls (``model``,

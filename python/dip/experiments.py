@@ -28,8 +28,9 @@ CONTROL_DT = 1e-3
 #: Sample period of the open-loop curves (Fig. 6), s.
 OPEN_LOOP_DT = 1e-3
 X0 = np.array([0.1, 0.0, -0.1, 0.0])
-Q = np.diag([1.0, 0.0, 1.0, 0.0])
-R = np.eye(2)
+# The paper's weights are the library's default ones (the core owns them).
+Q = np.diag(dip._core.DEFAULT_Q)
+R = np.diag(dip._core.DEFAULT_R)
 #: Targets handed to the PID tuner for both joints, crossover (rad/s) and phase margin
 #: (deg), tried in this order: the first one the tuner accepts for a set-up is used (the
 #: reachable margins depend on the plant; the tuner says why it refuses one).

@@ -97,29 +97,19 @@ __all__ = [
     "tuned_pid",
 ]
 
-#: ``status`` codes: index -> name; -1 is a run that did not run (``done`` False).
-STATUS_NAMES = ("completed", "non_finite", "angle_limit", "interrupted")
+#: ``status`` codes: index -> name; -1 is a run that did not run (``done`` False). The core
+#: owns the table (``dip._core.STATUS_NAMES``).
+STATUS_NAMES: tuple[str, ...] = tuple(_core.STATUS_NAMES)
 
 #: ``progress`` callbacks get ``(done, total)`` and may return False to stop.
 Progress = Union[None, bool, Callable[[int, int], Any]]
 
-# Per-run outputs: name -> (trailing shape given the spec, dtype, fill).
-_SUMMARIES = {
-    "x_final": ((4,), np.float64, np.nan),
-    "status": ((), np.int8, -1),
-    "t_final": ((), np.float64, np.nan),
-    "settle_time": ((), np.float64, np.nan),
-    "peak_angle": ((2,), np.float64, np.nan),
-    "peak_torque": ((2,), np.float64, np.nan),
-    "peak_voltage": ((2,), np.float64, np.nan),
-    "peak_current": ((2,), np.float64, np.nan),
-    "cost": ((), np.float64, np.nan),
-    "K": ((2, 4), np.float64, np.nan),
-}
-_LOGS = {
-    "t": ((), np.float64, np.nan),
-    "x": ((4,), np.float64, np.nan),
-    "u": ((2,), np.float64, np.nan),
+#: Every column of a result: ``name -> (trailing shape, dtype, fill, logged)``, from the
+#: core's declaration (``dip._core.RESULT_COLUMNS``, which ``run_batch`` fills); ``None`` in
+#: a shape is the samples axis, and ``logged`` columns exist only with ``log_every``.
+COLUMNS: dict[str, tuple[tuple[int | None, ...], np.dtype, Any, bool]] = {
+    name: (tuple(shape), np.dtype(dtype), fill, logged)
+    for name, shape, dtype, fill, logged in _core.RESULT_COLUMNS
 }
 
 
@@ -280,15 +270,13 @@ class SweepResult(_ValueEquality):
 
 def _layout(spec: dict) -> dict[str, tuple[tuple[int, ...], Any, Any]]:
     """Every output array of a batch: its shape, dtype and 'not run' fill value."""
-    runs = spec["runs"]
-    out = {k: ((runs, *core), dtype, fill) for k, (core, dtype, fill) in _SUMMARIES.items()}
-    if spec["log_every"] is not None:
-        n = spec["samples"]
-        for k, (core, dtype, fill) in _LOGS.items():
-            out[k] = ((runs, n, *core), dtype, fill)
-        out["n_samples"] = ((runs,), np.int64, 0)
-    out["done"] = ((runs,), np.bool_, False)
-    return out
+    runs, samples = spec["runs"], spec["samples"]
+    logging = spec["log_every"] is not None
+    return {
+        name: ((runs, *(samples if n is None else n for n in shape)), dtype, fill)
+        for name, (shape, dtype, fill, logged) in COLUMNS.items()
+        if logging or not logged
+    }
 
 
 def _nbytes(shape: tuple[int, ...], dtype: Any) -> int:
@@ -306,7 +294,7 @@ def _allocate(spec: dict) -> dict[str, np.ndarray]:
         out = {k: np.empty(shape, dtype=dtype) for k, (shape, dtype, _) in layout.items()}
     except MemoryError:
         total = sum(_nbytes(shape, dtype) for shape, dtype, _ in layout.values())
-        logs = sum(_nbytes(layout[k][0], layout[k][1]) for k in _LOGS if k in layout)
+        logs = sum(_nbytes(*layout[k][:2]) for k, c in COLUMNS.items() if c[3] and k in layout)
         raise InvalidParameterError(
             f"invalid log_every = {spec['log_every']}: the batch's result needs "
             f"{total / 2**30:.2f} GiB ({logs / 2**30:.2f} GiB of it logs) and that much memory "
@@ -326,8 +314,7 @@ def _result(spec: dict, flat: dict[str, np.ndarray]) -> SweepResult:
 
     return SweepResult(
         shape=shape,
-        **{k: view(k) for k in (*_SUMMARIES, "done")},
-        **{k: view(k) for k in (*_LOGS, "n_samples")},
+        **{k: view(k) for k in COLUMNS},
         spec=spec,
     )
 

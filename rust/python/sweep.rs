@@ -41,6 +41,17 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design_lqr, m)?)?;
     m.add_function(wrap_pyfunction!(as_float_array, m)?)?;
     m.add_function(wrap_pyfunction!(as_real, m)?)?;
+    m.add("DEFAULT_Q", PyTuple::new(m.py(), crate::sweep::DEFAULT_Q)?)?;
+    m.add("DEFAULT_R", PyTuple::new(m.py(), crate::sweep::DEFAULT_R)?)?;
+    m.add(
+        "STATUS_NAMES",
+        PyTuple::new(m.py(), crate::sim::STATUS_NAMES)?,
+    )?;
+    let layout = COLUMNS
+        .iter()
+        .map(|c| column_entry(m.py(), c))
+        .collect::<PyResult<Vec<_>>>()?;
+    m.add("RESULT_COLUMNS", PyTuple::new(m.py(), layout)?)?;
     Ok(())
 }
 
@@ -581,8 +592,95 @@ fn run_watched(
     }
 }
 
-/// One output array: its key, the trailing axes of a run's value, and the values of the
-/// chunk's runs.
+/// An axis of a run's value in a result column.
+#[derive(Clone, Copy)]
+enum Axis {
+    /// The logged samples (the batch's `samples`).
+    Samples,
+    /// A fixed length.
+    Len(usize),
+}
+
+/// A result column's element type and the value of a run that did not finish.
+#[derive(Clone, Copy)]
+enum Fill {
+    F64(f64),
+    I8(i8),
+    I64(i64),
+    Bool(bool),
+}
+
+/// How one result column is laid out: Python allocates its result from this table
+/// (`dip._core.RESULT_COLUMNS`) and [`columns`] fills it, so the two cannot disagree.
+struct ColumnDecl {
+    name: &'static str,
+    axes: &'static [Axis],
+    fill: Fill,
+    /// Present only with `log_every`.
+    logged: bool,
+}
+
+const fn col(name: &'static str, axes: &'static [Axis], fill: Fill, logged: bool) -> ColumnDecl {
+    ColumnDecl {
+        name,
+        axes,
+        fill,
+        logged,
+    }
+}
+
+use Axis::{Len, Samples};
+const NAN: Fill = Fill::F64(f64::NAN);
+/// Every column of a batch result, in order; runs not finished keep the fill (NaN, status
+/// -1, done False, 0 samples). `done` comes last: a run counts only once its row is filled.
+const COLUMNS: &[ColumnDecl] = &[
+    col("x_final", &[Len(4)], NAN, false),
+    col("status", &[], Fill::I8(-1), false),
+    col("t_final", &[], NAN, false),
+    col("settle_time", &[], NAN, false),
+    col("peak_angle", &[Len(2)], NAN, false),
+    col("peak_torque", &[Len(2)], NAN, false),
+    col("peak_voltage", &[Len(2)], NAN, false),
+    col("peak_current", &[Len(2)], NAN, false),
+    col("cost", &[], NAN, false),
+    col("K", &[Len(2), Len(4)], NAN, false),
+    col("t", &[Samples], NAN, true),
+    col("x", &[Samples, Len(4)], NAN, true),
+    col("u", &[Samples, Len(2)], NAN, true),
+    col("n_samples", &[], Fill::I64(0), true),
+    col("done", &[], Fill::Bool(false), false),
+];
+
+/// `(name, trailing shape, dtype, fill, logged)` for Python; `None` in the shape stands for
+/// the samples axis (the spec's `samples`).
+fn column_entry<'py>(py: Python<'py>, c: &ColumnDecl) -> PyResult<Bound<'py, PyTuple>> {
+    let axes: Vec<Option<usize>> = c
+        .axes
+        .iter()
+        .map(|a| match a {
+            Samples => None,
+            Len(n) => Some(*n),
+        })
+        .collect();
+    let (dtype, fill) = match c.fill {
+        Fill::F64(v) => ("float64", v.into_pyobject(py)?.into_any()),
+        Fill::I8(v) => ("int8", v.into_pyobject(py)?.into_any()),
+        Fill::I64(v) => ("int64", v.into_pyobject(py)?.into_any()),
+        Fill::Bool(v) => ("bool", v.into_pyobject(py)?.to_owned().into_any()),
+    };
+    (c.name, PyTuple::new(py, axes)?, dtype, fill, c.logged).into_pyobject(py)
+}
+
+/// The declaration of column `name` (one of [`COLUMNS`]).
+fn decl(name: &str) -> &'static ColumnDecl {
+    COLUMNS
+        .iter()
+        .find(|c| c.name == name)
+        .expect("every column filled is declared in COLUMNS")
+}
+
+/// One output array: its declaration, the trailing axes of a run's value, and the values
+/// of the chunk's runs.
 enum Column {
     F64(&'static str, Vec<usize>, Vec<f64>),
     I8(&'static str, Vec<i8>),
@@ -590,75 +688,96 @@ enum Column {
     Bool(&'static str, Vec<bool>),
 }
 
-/// The columns of the chunk's runs; runs not finished keep the defaults (NaN, status -1,
-/// done False, 0 samples).
-fn columns(batch: &Batch, outcomes: &[Option<Outcome>]) -> Vec<Column> {
+/// A column's values for `n` runs, filled with its 'not finished' value.
+fn filled(name: &str, n: usize, samples: usize) -> Column {
+    let c = decl(name);
+    let core: Vec<usize> = c
+        .axes
+        .iter()
+        .map(|a| match a {
+            Samples => samples,
+            Len(k) => *k,
+        })
+        .collect();
+    let len = n * core.iter().product::<usize>();
+    match c.fill {
+        Fill::F64(v) => Column::F64(c.name, core, vec![v; len]),
+        Fill::I8(v) => Column::I8(c.name, vec![v; len]),
+        Fill::I64(v) => Column::I64(c.name, vec![v; len]),
+        Fill::Bool(v) => Column::Bool(c.name, vec![v; len]),
+    }
+}
+
+/// The columns of the chunk's runs, in [`COLUMNS`] order; runs not finished keep the fill.
+fn columns(batch: &Batch, outcomes: &[Option<Outcome>]) -> PyResult<Vec<Column>> {
     let n = outcomes.len();
     let dt = batch.spec().base.dt;
     let s = batch.samples();
     let logging = batch.spec().log_every.is_some();
-    let mut x_final = vec![f64::NAN; 4 * n];
-    let mut status = vec![-1i8; n];
-    let mut done = vec![false; n];
-    let mut t_final = vec![f64::NAN; n];
-    let mut settle = vec![f64::NAN; n];
-    let mut cost = vec![f64::NAN; n];
-    let mut pa = vec![f64::NAN; 2 * n];
-    let mut pt = vec![f64::NAN; 2 * n];
-    let mut pv = vec![f64::NAN; 2 * n];
-    let mut pc = vec![f64::NAN; 2 * n];
-    let mut k = vec![f64::NAN; 8 * n];
-    let (mut lt, mut lx, mut lu, mut ln) = if logging {
-        (
-            vec![f64::NAN; s * n],
-            vec![f64::NAN; 4 * s * n],
-            vec![f64::NAN; 2 * s * n],
-            vec![0i64; n],
-        )
-    } else {
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new())
-    };
+    let mut cols: Vec<Column> = COLUMNS
+        .iter()
+        .filter(|c| logging || !c.logged)
+        .map(|c| filled(c.name, n, s))
+        .collect();
     for (i, o) in outcomes.iter().enumerate() {
         let Some(o) = o else { continue };
-        x_final[4 * i..4 * i + 4].copy_from_slice(o.x_final.as_slice());
-        status[i] = o.status_code();
-        done[i] = true;
-        t_final[i] = o.steps as f64 * dt;
-        settle[i] = o.settle_time;
-        cost[i] = o.cost;
-        pa[2 * i..2 * i + 2].copy_from_slice(&o.peak_angle);
-        pt[2 * i..2 * i + 2].copy_from_slice(&o.peak_torque);
-        pv[2 * i..2 * i + 2].copy_from_slice(&o.peak_voltage);
-        pc[2 * i..2 * i + 2].copy_from_slice(&o.peak_current);
-        k[8 * i..8 * i + 8].copy_from_slice(o.k.transpose().as_slice());
-        if let Some(log) = &o.log {
-            let m = log.t.len();
-            ln[i] = m as i64;
-            lt[s * i..s * i + m].copy_from_slice(&log.t);
-            lx[4 * s * i..4 * s * i + 4 * m].copy_from_slice(&log.x);
-            lu[2 * s * i..2 * s * i + 2 * m].copy_from_slice(&log.u);
+        for col in cols.iter_mut() {
+            let unfilled = match col {
+                Column::F64(name, core, v) => {
+                    let w = core.iter().product::<usize>();
+                    let row = &mut v[w * i..w * (i + 1)];
+                    let log = o.log.as_ref();
+                    match *name {
+                        "x_final" => row.copy_from_slice(o.x_final.as_slice()),
+                        "t_final" => row[0] = o.steps as f64 * dt,
+                        "settle_time" => row[0] = o.settle_time,
+                        "cost" => row[0] = o.cost,
+                        "peak_angle" => row.copy_from_slice(&o.peak_angle),
+                        "peak_torque" => row.copy_from_slice(&o.peak_torque),
+                        "peak_voltage" => row.copy_from_slice(&o.peak_voltage),
+                        "peak_current" => row.copy_from_slice(&o.peak_current),
+                        "K" => row.copy_from_slice(o.k.transpose().as_slice()),
+                        "t" => log
+                            .into_iter()
+                            .for_each(|l| row[..l.t.len()].copy_from_slice(&l.t)),
+                        "x" => log
+                            .into_iter()
+                            .for_each(|l| row[..l.x.len()].copy_from_slice(&l.x)),
+                        "u" => log
+                            .into_iter()
+                            .for_each(|l| row[..l.u.len()].copy_from_slice(&l.u)),
+                        other => return Err(unfilled_column(other)),
+                    }
+                    None
+                }
+                Column::I8("status", v) => {
+                    v[i] = o.status_code();
+                    None
+                }
+                Column::I64("n_samples", v) => {
+                    v[i] = o.log.as_ref().map_or(0, |l| l.t.len() as i64);
+                    None
+                }
+                Column::Bool("done", v) => {
+                    v[i] = true;
+                    None
+                }
+                Column::I8(name, _) | Column::I64(name, _) | Column::Bool(name, _) => Some(*name),
+            };
+            if let Some(name) = unfilled {
+                return Err(unfilled_column(name));
+            }
         }
     }
-    let mut cols = vec![
-        Column::F64("x_final", vec![4], x_final),
-        Column::I8("status", status),
-        Column::F64("t_final", vec![], t_final),
-        Column::F64("settle_time", vec![], settle),
-        Column::F64("peak_angle", vec![2], pa),
-        Column::F64("peak_torque", vec![2], pt),
-        Column::F64("peak_voltage", vec![2], pv),
-        Column::F64("peak_current", vec![2], pc),
-        Column::F64("cost", vec![], cost),
-        Column::F64("K", vec![2, 4], k),
-    ];
-    if logging {
-        cols.push(Column::F64("t", vec![s], lt));
-        cols.push(Column::F64("x", vec![s, 4], lx));
-        cols.push(Column::F64("u", vec![s, 2], lu));
-        cols.push(Column::I64("n_samples", ln));
-    }
-    cols.push(Column::Bool("done", done));
-    cols
+    Ok(cols)
+}
+
+/// A column declared in [`COLUMNS`] that [`columns`] does not know how to fill.
+fn unfilled_column(name: &str) -> PyErr {
+    PyRuntimeError::new_err(format!(
+        "result column {name:?} is declared but never filled: this is a bug in dip, please \
+         report it"
+    ))
 }
 
 /// The caller's array for `key`: of element type `T`, C-contiguous, of shape `shape`, and
@@ -792,7 +911,7 @@ fn run_batch<'py>(
         )));
     }
     let (outcomes, interrupt) = run_watched(py, &batch, start..stop, threads)?;
-    let cols = columns(&batch, &outcomes);
+    let cols = columns(&batch, &outcomes)?;
     let d = write_columns(py, stop - start, cols, out)?;
     match interrupt {
         Some(e) => Err(e),
