@@ -1,14 +1,80 @@
-"""One owner per rule: the Python package reads the core's tables instead of repeating them."""
+"""One owner per rule: the Python package reads the core's tables instead of repeating them,
+and the library never depends on the paper reproduction."""
 
 from __future__ import annotations
 
+import ast
 import dataclasses
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import dip
 from dip import _core
+
+PACKAGE = Path(dip.__file__).parent
+#: The paper reproduction, and the command line that runs it: what the library must not use.
+REPRODUCTION = {"dip.experiments", "dip.figures", "dip.paper", "dip.reproduce"}
+APPLICATION = {"dip.cli", "dip.__main__"}
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def _imports(path: Path) -> set[str]:
+    """Every module a file imports, anywhere in it (function-level imports too), with
+    ``from dip import x`` counted as ``dip.x``."""
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            out.add(node.module)
+            out.update(f"{node.module}.{a.name}" for a in node.names)
+    return out
+
+
+def _library_files():
+    return [
+        p
+        for p in sorted(PACKAGE.rglob("*.py"))
+        if _module_name(p) not in REPRODUCTION | APPLICATION
+    ]
+
+
+def test_the_scan_sees_the_library_and_its_imports():
+    names = {_module_name(p) for p in _library_files()}
+    assert {"dip", "dip.sweep", "dip.tuning"} <= names, names
+    assert "dip.experiments" in _imports(PACKAGE / "figures.py")
+    assert "dip.reproduce" in _imports(PACKAGE / "cli.py")
+
+
+@pytest.mark.parametrize("path", _library_files(), ids=_module_name)
+def test_library_modules_never_import_the_reproduction(path):
+    bad = sorted(
+        m for m in _imports(path) if any(m == r or m.startswith(r + ".") for r in REPRODUCTION)
+    )
+    assert not bad, f"{_module_name(path)} imports {bad}"
+
+
+def test_tuned_pid_needs_no_reproduction_module():
+    code = (
+        "import sys, dip\n"
+        "pid = dip.sweep.tuned_pid(dip.Model.uniform_rods())\n"
+        "assert len(pid) == 2, pid\n"
+        "loaded = sorted(m for m in sys.modules if m.split('.')[:2] in "
+        "(['dip', 'experiments'], ['dip', 'figures'], ['dip', 'paper'], ['dip', 'reproduce']))\n"
+        "assert not loaded, loaded\n"
+    )
+    res = subprocess.run(
+        [sys.executable, "-c", code], check=False, capture_output=True, text=True, timeout=300
+    )
+    assert res.returncode == 0, res.stderr
 
 
 def test_status_names_are_the_cores():

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import dip
+from dip.tuning import PID_TARGETS, first_reachable_pid
 
 T_END = 10.0
 DT = 1e-4
@@ -31,10 +32,6 @@ X0 = np.array([0.1, 0.0, -0.1, 0.0])
 # The paper's weights are the library's default ones (the core owns them).
 Q = np.diag(dip._core.DEFAULT_Q)
 R = np.diag(dip._core.DEFAULT_R)
-#: Targets handed to the PID tuner for both joints, crossover (rad/s) and phase margin
-#: (deg), tried in this order: the first one the tuner accepts for a set-up is used (the
-#: reachable margins depend on the plant; the tuner says why it refuses one).
-PID_TARGETS = ((2.0, 60.0), (2.0, 70.0), (1.0, 75.0), (5.0, 75.0))
 
 
 def models() -> dict[str, dip.Model]:
@@ -94,13 +91,7 @@ def tuned_pid(
     """``(pid_pair, (wc, pm))``: the PID pair the tuner picks for this model's LQR loop (and
     motors) at the first of ``targets`` (default ``PID_TARGETS``) it can meet, or
     ``(None, None)``."""
-    lin = model.linearize(input=input)
-    for wc, pm in PID_TARGETS if targets is None else targets:
-        try:
-            return dip.tune_pid(lin, K, wc, pm=pm, motors=motors), (wc, pm)
-        except dip.InvalidParameterError:
-            continue
-    return None, None
+    return first_reachable_pid(model.linearize(input=input), K, motors, targets)
 
 
 def _setup(model: dip.Model, motor: dip.Motor | None):

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from dip._core import Model, Motor
 from dip.paper import PRINTED, linear_analysis, motor_analysis
+from dip.sweep import PLOT_HINT  # noqa: F401  (the CLI names it here)
 
 
 @dataclass(frozen=True)
@@ -112,10 +113,6 @@ def write_atomic(path: Path, data: str | bytes) -> None:
         os.unlink(tmp)
         raise
 
-
-#: How to get the figures. ``dip`` on PyPI is an unrelated project, so the extra is named by
-#: the source tree, never as ``dip[plot]``.
-PLOT_HINT = 'pip install ".[plot]" from the dip source tree, or pip install matplotlib'
 
 TABLES = ("paper_table.md", "paper_table.csv", "feasibility.md")
 FIGURES = ("fig6_open_loop.png", "fig7_lqr_pid.png", "fig8_motors.png")

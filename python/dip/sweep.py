@@ -80,6 +80,7 @@ import numpy as np
 
 from dip import _core
 from dip._core import InvalidParameterError, Model, Motor, Pid
+from dip.tuning import first_reachable_pid
 
 __all__ = [
     "STATUS_NAMES",
@@ -611,15 +612,13 @@ _CONTROLLERS = ("lqr", "lqr+pid", "motors")
 
 
 def tuned_pid(model: Model, K: Any = None, q: Any = None, r: Any = None) -> tuple[Pid, Pid]:
-    """The PID pair of the paper's "LQR + PID" loop (Fig. 7): what
-    ``dip.experiments.tuned_pid`` picks with :func:`dip.tune_pid` in front of the LQR gain
+    """The PID pair of the paper's "LQR + PID" loop (Fig. 7): what :func:`dip.tune_pid` gives
+    at the first reachable target of :data:`dip.tuning.PID_TARGETS` in front of the LQR gain
     ``K`` (default: designed with ``q``, ``r`` on ``model.linearize()``)."""
-    from dip import experiments
-
     if K is None:
         # The batch's own design, so that bad weights are named q and r as passed here.
         K = _core._design_lqr(model, q, r)
-    pid, _target = experiments.tuned_pid(model, _core._as_float_array(K, "K"))
+    pid, _target = first_reachable_pid(model.linearize(), _core._as_float_array(K, "K"))
     if pid is None:
         raise InvalidParameterError(
             "invalid pid = None: the PID tuner reaches none of its targets for this loop; "
@@ -1095,13 +1094,15 @@ def min_supply_map(
 
 # ----------------------------------------------------------------------------- plots
 
+#: How to get matplotlib, for the messages of everything that draws. ``dip`` on PyPI is an
+#: unrelated project, so the extra is named by the source tree, never as ``dip[plot]``.
+PLOT_HINT = 'pip install ".[plot]" from the dip source tree, or pip install matplotlib'
+
 
 def _pyplot():
     try:
         import matplotlib.pyplot as plt
     except ImportError:
-        from dip.reproduce import PLOT_HINT
-
         raise ImportError(f"plotting needs matplotlib: {PLOT_HINT}") from None
     return plt
 
