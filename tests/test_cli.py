@@ -71,7 +71,7 @@ def test_ctrl_c_during_sweep_roa_writes_what_finished_and_exits_130(tmp_path):
 def test_region_of_attraction_interrupt_carries_the_partial_map(monkeypatch):
     """The API raises SweepInterrupted whose .result is a RegionOfAttraction (what the CLI
     writes), not the inner SweepResult."""
-    real = dip.sweep.simulate_batch
+    real = dip.sweep.batch.simulate_batch
 
     def interrupt_after_first_chunk(*args, **kwargs):
         def progress(done, total):
@@ -79,7 +79,7 @@ def test_region_of_attraction_interrupt_carries_the_partial_map(monkeypatch):
 
         return real(*args, **{**kwargs, "progress": progress, "chunk_size": 3})
 
-    monkeypatch.setattr(dip.sweep, "simulate_batch", interrupt_after_first_chunk)
+    monkeypatch.setattr(dip.sweep.batch, "simulate_batch", interrupt_after_first_chunk)
     with pytest.raises(dip.SweepInterrupted) as e:
         dip.region_of_attraction(None, np.linspace(-1, 1, 5), np.linspace(-1, 1, 5), t_end=1.0)
     roa = e.value.result

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import ast
 import dataclasses
+import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -14,6 +15,7 @@ import pytest
 
 import dip
 from dip import _core
+from dip.sweep import result as sweep_result
 
 PACKAGE = Path(dip.__file__).parent
 #: The paper reproduction, and the command line that runs it: what the library must not use.
@@ -49,7 +51,7 @@ def _library_files():
 
 def test_the_scan_sees_the_library_and_its_imports():
     names = {_module_name(p) for p in _library_files()}
-    assert {"dip", "dip.sweep", "dip.tuning"} <= names, names
+    assert {"dip", "dip.sweep", "dip.sweep.region", "dip.tuning"} <= names, names
     assert "dip.experiments" in _imports(PACKAGE / "figures.py")
     assert "dip.reproduce" in _imports(PACKAGE / "cli.py")
 
@@ -97,13 +99,13 @@ def test_result_columns_are_the_cores():
     fields = [f.name for f in dataclasses.fields(dip.SweepResult)]
     # Every column Rust declares is a field of the result, and the result has no other arrays.
     assert set(fields) - {"shape", "spec"} == set(declared)
-    assert list(dip.sweep.COLUMNS) == declared
+    assert list(sweep_result.COLUMNS) == declared
 
 
 @pytest.mark.parametrize("log_every", [None, 3])
 def test_python_allocates_exactly_what_rust_fills(log_every):
     spec = dip.batch_spec(model=None, x0=np.zeros((5, 4)), t_end=0.02, dt=1e-3, log_every=log_every)
-    layout = dip.sweep._layout(spec)
+    layout = sweep_result._layout(spec)
     got = dip.run_batch(spec)
     assert list(layout) == list(got)
     for name, (shape, dtype, fill) in layout.items():
@@ -134,3 +136,7 @@ def test_i0_without_motors_is_refused_by_the_core_for_batches_too():
     ):
         with pytest.raises(dip.InvalidParameterError, match="invalid i0 = given"):
             call()
+
+
+def test_run_chunk_pickles_by_reference():
+    assert pickle.loads(pickle.dumps(dip.sweep.run_chunk)) is dip.sweep.run_chunk

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from dip._core import Model, Motor
 from dip.paper import PRINTED, linear_analysis, motor_analysis
-from dip.sweep import PLOT_HINT  # noqa: F401  (the CLI names it here)
+from dip.sweep.plots import PLOT_HINT  # noqa: F401  (the CLI names it here)
 
 
 @dataclass(frozen=True)
