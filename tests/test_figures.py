@@ -10,7 +10,7 @@ import matplotlib.pyplot as plt
 from matplotlib.patches import Rectangle
 
 import dip
-from dip import experiments, figures
+from dip.paper import experiments, figures
 
 
 @pytest.fixture(autouse=True)

@@ -19,7 +19,7 @@ from dip.sweep import result as sweep_result
 
 PACKAGE = Path(dip.__file__).parent
 #: The paper reproduction, and the command line that runs it: what the library must not use.
-REPRODUCTION = {"dip.experiments", "dip.figures", "dip.paper", "dip.reproduce"}
+REPRODUCTION = {"dip.paper"}
 APPLICATION = {"dip.cli", "dip.__main__"}
 
 
@@ -41,26 +41,29 @@ def _imports(path: Path) -> set[str]:
     return out
 
 
+def _in(name: str, modules: set[str]) -> bool:
+    return any(name == m or name.startswith(m + ".") for m in modules)
+
+
 def _library_files():
     return [
         p
         for p in sorted(PACKAGE.rglob("*.py"))
-        if _module_name(p) not in REPRODUCTION | APPLICATION
+        if not _in(_module_name(p), REPRODUCTION | APPLICATION)
     ]
 
 
 def test_the_scan_sees_the_library_and_its_imports():
     names = {_module_name(p) for p in _library_files()}
     assert {"dip", "dip.sweep", "dip.sweep.region", "dip.tuning"} <= names, names
-    assert "dip.experiments" in _imports(PACKAGE / "figures.py")
-    assert "dip.reproduce" in _imports(PACKAGE / "cli.py")
+    assert not any(_in(n, REPRODUCTION) for n in names), names
+    assert "dip.paper.experiments" in _imports(PACKAGE / "paper" / "figures.py")
+    assert "dip.paper.reproduce" in _imports(PACKAGE / "cli.py")
 
 
 @pytest.mark.parametrize("path", _library_files(), ids=_module_name)
 def test_library_modules_never_import_the_reproduction(path):
-    bad = sorted(
-        m for m in _imports(path) if any(m == r or m.startswith(r + ".") for r in REPRODUCTION)
-    )
+    bad = sorted(m for m in _imports(path) if _in(m, REPRODUCTION))
     assert not bad, f"{_module_name(path)} imports {bad}"
 
 
@@ -69,8 +72,7 @@ def test_tuned_pid_needs_no_reproduction_module():
         "import sys, dip\n"
         "pid = dip.sweep.tuned_pid(dip.Model.uniform_rods())\n"
         "assert len(pid) == 2, pid\n"
-        "loaded = sorted(m for m in sys.modules if m.split('.')[:2] in "
-        "(['dip', 'experiments'], ['dip', 'figures'], ['dip', 'paper'], ['dip', 'reproduce']))\n"
+        "loaded = sorted(m for m in sys.modules if m.split('.')[:2] == ['dip', 'paper'])\n"
         "assert not loaded, loaded\n"
     )
     res = subprocess.run(

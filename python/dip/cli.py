@@ -11,7 +11,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from dip import __version__, reproduce
+from dip import __version__
+from dip.paper import reproduce
 
 #: Largest ``--points`` per command: a roa grid is points^2 runs; past these a sweep takes
 #: days and its arrays gigabytes, so it is a typo rather than a request.

@@ -13,7 +13,7 @@ import io
 
 import numpy as np
 
-from dip.experiments import Series
+from dip.paper.experiments import Series
 
 #: Fig. 6: the linear model counts as off once its angles differ from the nonlinear ones by
 #: more than this fraction of them (``_FLOOR`` rad: below it both are ~0).

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from dip._core import Model, Motor
-from dip.paper import PRINTED, linear_analysis, motor_analysis
+from dip.paper.printed import PRINTED, linear_analysis, motor_analysis
 from dip.sweep.plots import PLOT_HINT  # noqa: F401  (the CLI names it here)
 
 
@@ -128,7 +128,7 @@ def have_matplotlib() -> bool:
 
 def outputs(rows: list[Row], plots: bool) -> dict[str, str | bytes]:
     """File name -> contents of everything `dip reproduce` writes."""
-    from dip import experiments
+    from dip.paper import experiments
 
     files: dict[str, str | bytes] = {
         "paper_table.md": to_markdown(rows),
@@ -138,7 +138,7 @@ def outputs(rows: list[Row], plots: bool) -> dict[str, str | bytes]:
         experiments.feasibility(Model.uniform_rods())
     )
     if plots:
-        from dip import figures
+        from dip.paper import figures
 
         models = experiments.models()
         files["fig6_open_loop.png"] = figures.fig6(

@@ -1,4 +1,4 @@
-"""The paper's section 4 and 5 experiments, as data (figures are drawn in `dip.figures`).
+"""The paper's section 4 and 5 experiments, as data (figures are drawn in `dip.paper.figures`).
 
 - Fig. 6: open loop under steps ``M1 = M2 = 1 N m`` for 10 s. The paper simulates the linear
   model (angles grow like ``e^{7.96 t}``, past 1e30 rad by 10 s); we give that, exactly
