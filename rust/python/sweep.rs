@@ -709,6 +709,7 @@ fn filled(name: &str, n: usize, samples: usize) -> Column {
 }
 
 /// The columns of the chunk's runs, in [`COLUMNS`] order; runs not finished keep the fill.
+/// Column by column, so that each name is matched once per chunk, not once per run.
 fn columns(batch: &Batch, outcomes: &[Option<Outcome>]) -> PyResult<Vec<Column>> {
     let n = outcomes.len();
     let dt = batch.spec().base.dt;
@@ -719,57 +720,62 @@ fn columns(batch: &Batch, outcomes: &[Option<Outcome>]) -> PyResult<Vec<Column>>
         .filter(|c| logging || !c.logged)
         .map(|c| filled(c.name, n, s))
         .collect();
-    for (i, o) in outcomes.iter().enumerate() {
-        let Some(o) = o else { continue };
-        for col in cols.iter_mut() {
-            let unfilled = match col {
-                Column::F64(name, core, v) => {
-                    let w = core.iter().product::<usize>();
-                    let row = &mut v[w * i..w * (i + 1)];
-                    let log = o.log.as_ref();
-                    match *name {
-                        "x_final" => row.copy_from_slice(o.x_final.as_slice()),
-                        "t_final" => row[0] = o.steps as f64 * dt,
-                        "settle_time" => row[0] = o.settle_time,
-                        "cost" => row[0] = o.cost,
-                        "peak_angle" => row.copy_from_slice(&o.peak_angle),
-                        "peak_torque" => row.copy_from_slice(&o.peak_torque),
-                        "peak_voltage" => row.copy_from_slice(&o.peak_voltage),
-                        "peak_current" => row.copy_from_slice(&o.peak_current),
-                        "K" => row.copy_from_slice(o.k.transpose().as_slice()),
-                        "t" => log
-                            .into_iter()
-                            .for_each(|l| row[..l.t.len()].copy_from_slice(&l.t)),
-                        "x" => log
-                            .into_iter()
-                            .for_each(|l| row[..l.x.len()].copy_from_slice(&l.x)),
-                        "u" => log
-                            .into_iter()
-                            .for_each(|l| row[..l.u.len()].copy_from_slice(&l.u)),
-                        other => return Err(unfilled_column(other)),
-                    }
-                    None
+    for col in cols.iter_mut() {
+        match col {
+            Column::F64(name, core, v) => {
+                let w = core.iter().product::<usize>();
+                let mut put = |f: &dyn Fn(&Outcome, &mut [f64])| per_run(v, w, outcomes, f);
+                match *name {
+                    "x_final" => put(&|o, row| row.copy_from_slice(o.x_final.as_slice())),
+                    "t_final" => put(&|o, row| row[0] = o.steps as f64 * dt),
+                    "settle_time" => put(&|o, row| row[0] = o.settle_time),
+                    "cost" => put(&|o, row| row[0] = o.cost),
+                    "peak_angle" => put(&|o, row| row.copy_from_slice(&o.peak_angle)),
+                    "peak_torque" => put(&|o, row| row.copy_from_slice(&o.peak_torque)),
+                    "peak_voltage" => put(&|o, row| row.copy_from_slice(&o.peak_voltage)),
+                    "peak_current" => put(&|o, row| row.copy_from_slice(&o.peak_current)),
+                    "K" => put(&|o, row| row.copy_from_slice(o.k.transpose().as_slice())),
+                    "t" => put(&|o, row| {
+                        if let Some(l) = &o.log {
+                            row[..l.t.len()].copy_from_slice(&l.t)
+                        }
+                    }),
+                    "x" => put(&|o, row| {
+                        if let Some(l) = &o.log {
+                            row[..l.x.len()].copy_from_slice(&l.x)
+                        }
+                    }),
+                    "u" => put(&|o, row| {
+                        if let Some(l) = &o.log {
+                            row[..l.u.len()].copy_from_slice(&l.u)
+                        }
+                    }),
+                    other => return Err(unfilled_column(other)),
                 }
-                Column::I8("status", v) => {
-                    v[i] = o.status_code();
-                    None
-                }
-                Column::I64("n_samples", v) => {
-                    v[i] = o.log.as_ref().map_or(0, |l| l.t.len() as i64);
-                    None
-                }
-                Column::Bool("done", v) => {
-                    v[i] = true;
-                    None
-                }
-                Column::I8(name, _) | Column::I64(name, _) | Column::Bool(name, _) => Some(*name),
-            };
-            if let Some(name) = unfilled {
-                return Err(unfilled_column(name));
+            }
+            Column::I8("status", v) => per_run(v, 1, outcomes, &|o, row| row[0] = o.status_code()),
+            Column::I64("n_samples", v) => per_run(v, 1, outcomes, &|o, row| {
+                row[0] = o.log.as_ref().map_or(0, |l| l.t.len() as i64)
+            }),
+            Column::Bool("done", v) => per_run(v, 1, outcomes, &|_, row| row[0] = true),
+            Column::I8(name, _) | Column::I64(name, _) | Column::Bool(name, _) => {
+                return Err(unfilled_column(name))
             }
         }
     }
     Ok(cols)
+}
+
+/// Writes each finished run's row (`w` values) of a column with `f`.
+fn per_run<T>(v: &mut [T], w: usize, outcomes: &[Option<Outcome>], f: &dyn Fn(&Outcome, &mut [T])) {
+    if w == 0 {
+        return;
+    }
+    for (row, o) in v.chunks_mut(w).zip(outcomes) {
+        if let Some(o) = o {
+            f(o, row);
+        }
+    }
 }
 
 /// A column declared in [`COLUMNS`] that [`columns`] does not know how to fill.
