@@ -1,4 +1,4 @@
-"""The paper's section 4 and 5 experiments, as data (figures are drawn in `dip.figures`).
+"""The paper's section 4 and 5 experiments, as data (figures are drawn in `dip.paper.figures`).
 
 - Fig. 6: open loop under steps ``M1 = M2 = 1 N m`` for 10 s. The paper simulates the linear
   model (angles grow like ``e^{7.96 t}``, past 1e30 rad by 10 s); we give that, exactly
@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import dip
+from dip.tuning import PID_TARGETS, first_reachable_pid
 
 T_END = 10.0
 DT = 1e-4
@@ -28,12 +29,9 @@ CONTROL_DT = 1e-3
 #: Sample period of the open-loop curves (Fig. 6), s.
 OPEN_LOOP_DT = 1e-3
 X0 = np.array([0.1, 0.0, -0.1, 0.0])
-Q = np.diag([1.0, 0.0, 1.0, 0.0])
-R = np.eye(2)
-#: Targets handed to the PID tuner for both joints, crossover (rad/s) and phase margin
-#: (deg), tried in this order: the first one the tuner accepts for a set-up is used (the
-#: reachable margins depend on the plant; the tuner says why it refuses one).
-PID_TARGETS = ((2.0, 60.0), (2.0, 70.0), (1.0, 75.0), (5.0, 75.0))
+# The paper's weights are the library's default ones (the core owns them).
+Q = np.diag(dip._core.DEFAULT_Q)
+R = np.diag(dip._core.DEFAULT_R)
 
 
 def models() -> dict[str, dip.Model]:
@@ -93,13 +91,7 @@ def tuned_pid(
     """``(pid_pair, (wc, pm))``: the PID pair the tuner picks for this model's LQR loop (and
     motors) at the first of ``targets`` (default ``PID_TARGETS``) it can meet, or
     ``(None, None)``."""
-    lin = model.linearize(input=input)
-    for wc, pm in PID_TARGETS if targets is None else targets:
-        try:
-            return dip.tune_pid(lin, K, wc, pm=pm, motors=motors), (wc, pm)
-        except dip.InvalidParameterError:
-            continue
-    return None, None
+    return first_reachable_pid(model.linearize(input=input), K, motors, targets)
 
 
 def _setup(model: dip.Model, motor: dip.Motor | None):
