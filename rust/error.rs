@@ -68,6 +68,23 @@ impl Error {
         }
     }
 
+    /// This error told in the caller's terms: an invalid parameter named `inner` (an inner
+    /// name, such as a motor's gear ratio `n`) renamed `outer` (the caller's, `gear[3]`).
+    pub(crate) fn renamed(self, inner: &str, outer: impl FnOnce() -> String) -> Self {
+        match self {
+            Error::InvalidParameter {
+                name,
+                value,
+                expected,
+            } if name == inner => Error::InvalidParameter {
+                name: outer(),
+                value,
+                expected,
+            },
+            e => e,
+        }
+    }
+
     /// This error of a matrix built from a caller's diagonal (`Q = diag(q)`), told in the
     /// caller's terms: `inner` renamed `outer` (`Q` -> `q`, `Q[2, 2]` -> `q[2]`), and the
     /// diagonal shown instead of the matrix the caller never wrote.

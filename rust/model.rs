@@ -900,11 +900,17 @@ mod tests {
     }
 
     /// The bound an overflow error states, parsed back from its message.
+    /// The upper bound an error states ("below about B").
     fn stated_bound(e: &Error) -> f64 {
+        bound_after(e, "below about ")
+    }
+
+    /// The number an error's expectation states after `phrase`.
+    fn bound_after(e: &Error, phrase: &str) -> f64 {
         let Error::InvalidParameter { expected, .. } = e else {
             panic!("{e}")
         };
-        let tail = expected.split("below about ").nth(1).expect("a bound");
+        let tail = expected.split(phrase).nth(1).expect("a bound");
         tail.split(' ').next().unwrap().parse().unwrap()
     }
 
@@ -1001,12 +1007,11 @@ mod tests {
         assert!(with(1.001 * b).is_err());
         // ... and underflows through them: named with the bound above which it works.
         let e = Model::uniform_rods(1e-160, 1e-160, 1.0, 1.0).unwrap_err();
-        let Error::InvalidParameter { name, expected, .. } = &e else {
+        let Error::InvalidParameter { name, .. } = &e else {
             panic!("{e}")
         };
         assert!(name == "m1" || name == "m2", "{e}");
-        let tail = expected.split("above about ").nth(1).expect("a bound");
-        let b: f64 = tail.split(' ').next().unwrap().parse().unwrap();
+        let b = bound_after(&e, "above about ");
         let with = |v: f64| {
             if name == "m1" {
                 Model::uniform_rods(v, 1e-160, 1.0, 1.0)

@@ -472,17 +472,9 @@ impl Batch {
         }
         if let Some(c) = &spec.control_dt {
             for (i, &v) in c.values.iter().enumerate() {
-                time_grid(base.t_end, base.dt, Some(v)).map_err(|e| match e {
-                    // dt and t_end passed above: only the element can be wrong here.
-                    Error::InvalidParameter {
-                        value, expected, ..
-                    } => Error::InvalidParameter {
-                        name: element_name(c, i),
-                        value,
-                        expected,
-                    },
-                    e => e,
-                })?;
+                // dt and t_end passed above: only the element can be wrong here.
+                time_grid(base.t_end, base.dt, Some(v))
+                    .map_err(|e| e.renamed("control_dt", || element_name(c, i)))?;
             }
         }
         let isa = spec.simd.resolve()?;
@@ -581,22 +573,10 @@ impl Batch {
 
     fn run_error(&self, run: usize, error: Error) -> RunError {
         let index = self.index_of(run);
-        let error = match (error, &self.spec.gear, &self.lookups.gear) {
-            // The motors' gear ratio `n` is the caller's swept `gear` here.
-            (
-                Error::InvalidParameter {
-                    name,
-                    value,
-                    expected,
-                },
-                Some(g),
-                Some(l),
-            ) if name == "n" => Error::InvalidParameter {
-                name: element_name(g, l.offset(&index)),
-                value,
-                expected,
-            },
-            (e, _, _) => e,
+        // The motors' gear ratio `n` is the caller's swept `gear` here.
+        let error = match (&self.spec.gear, &self.lookups.gear) {
+            (Some(g), Some(l)) => error.renamed("n", || element_name(g, l.offset(&index))),
+            _ => error,
         };
         RunError { run, index, error }
     }
