@@ -142,11 +142,25 @@ pub fn sin_cos_lanes<const L: usize>(x: Lanes<L>) -> (Lanes<L>, Lanes<L>) {
         // The common case of a balancing pendulum; the full path with k = 0 has these bits.
         return kernel_sin_cos0(x);
     }
-    let (mut s, mut c) = reduced_in_range(x);
+    let (s, c) = reduced_in_range(x);
+    // False for NaN too. One test for all lanes, and the standard library out of line:
+    // with a call per lane in the path, the compiler evaluates each lane on its own.
+    if x.abs().all_le(FAST_RANGE) {
+        return (s, c);
+    }
+    outside_fast_range(x, s, c)
+}
+
+/// `(s, c)` with the lanes of `x` outside the fast range (NaN too) from the standard library.
+#[cold]
+#[inline(never)]
+fn outside_fast_range<const L: usize>(
+    x: Lanes<L>,
+    mut s: Lanes<L>,
+    mut c: Lanes<L>,
+) -> (Lanes<L>, Lanes<L>) {
     for i in 0..L {
-        // Written so that NaN takes this branch too.
-        let in_range = x.0[i].abs() <= FAST_RANGE;
-        if !in_range {
+        if !(x.0[i].abs() <= FAST_RANGE) {
             (s.0[i], c.0[i]) = x.0[i].sin_cos();
         }
     }
