@@ -17,24 +17,18 @@ pub fn rk4_step<T: Real, const N: usize, F>(f: F, x: &[T; N], h: f64) -> [T; N]
 where
     F: Fn(&[T; N]) -> [T; N],
 {
-    let half = T::splat(0.5 * h);
-    let at = |k: &[T; N], f: T| {
-        let mut y = *x;
-        for j in 0..N {
-            y[j] = x[j] + k[j] * f;
-        }
-        y
-    };
+    let half = 0.5 * h;
     let k1 = f(x);
-    let k2 = f(&at(&k1, half));
-    let k3 = f(&at(&k2, half));
-    let k4 = f(&at(&k3, T::splat(h)));
-    let (two, sixth) = (T::splat(2.0), T::splat(h / 6.0));
-    let mut out = *x;
-    for j in 0..N {
-        out[j] = x[j] + (k1[j] + (k2[j] + k3[j]) * two + k4[j]) * sixth;
-    }
-    out
+    let k2 = f(&T::add_scaled(x, &k1, half));
+    let k3 = f(&T::add_scaled(x, &k2, half));
+    let k4 = f(&T::add_scaled(x, &k3, h));
+    // x + (k1 + (k2 + k3) 2 + k4) h/6, in that order (a product by 1 is exact).
+    let sum = T::add_scaled(
+        &T::add_scaled(&k1, &T::add_scaled(&k2, &k3, 1.0), 2.0),
+        &k4,
+        1.0,
+    );
+    T::add_scaled(x, &sum, h / 6.0)
 }
 
 /// `|R(z)|²` of RK4, `R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24` (squared: no `hypot`, which

@@ -50,6 +50,11 @@ pub trait Real:
     fn any_gt(self, bound: Self) -> bool;
     /// Whether every lane of every value is finite.
     fn all_finite(values: &[Self]) -> bool;
+    /// `x + k * c` for whole states, `c` the same in every lane. For lanes, one loop over
+    /// every lane of every component in memory order: a loop over components, each a loop
+    /// over lanes, has its lanes unrolled first and is then vectorized across the
+    /// components, with gathers (AVX-512 masks a 6-component state into 8-wide vectors).
+    fn add_scaled<const N: usize>(x: &[Self; N], k: &[Self; N], c: f64) -> [Self; N];
 }
 
 impl Real for f64 {
@@ -105,6 +110,10 @@ impl Real for f64 {
     #[inline(always)]
     fn all_finite(values: &[Self]) -> bool {
         values.iter().all(|v| v.is_finite())
+    }
+    #[inline(always)]
+    fn add_scaled<const N: usize>(x: &[Self; N], k: &[Self; N], c: f64) -> [Self; N] {
+        std::array::from_fn(|j| x[j] + k[j] * c)
     }
 }
 
@@ -244,6 +253,15 @@ impl<const L: usize> Real for Lanes<L> {
             z = z + (*v - *v);
         }
         z.all_zero()
+    }
+    #[inline(always)]
+    fn add_scaled<const N: usize>(x: &[Self; N], k: &[Self; N], c: f64) -> [Self; N] {
+        let mut out = x.map(|v| v.0);
+        let k = k.map(|v| v.0);
+        for (o, k) in out.as_flattened_mut().iter_mut().zip(k.as_flattened()) {
+            *o = *o + *k * c;
+        }
+        out.map(Lanes)
     }
 }
 
