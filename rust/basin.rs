@@ -10,9 +10,21 @@
 //! halved from 1 until it brackets a change, then bisected geometrically [`BISECTIONS`] times;
 //! the lower end (every sample recovered) is returned. A sampled estimate is optimistic
 //! between samples; the swing-up's hysteresis (see `swing_up`) is what covers a catch
-//! that fails. [`swing_up_design`] is the swing-up's design with this level.
+//! that fails.
+//!
+//! [`swing_up_design`] is the swing-up's design with this level, raised along the swing's
+//! approach where the swing from hanging does not catch with it: the sampled directions
+//! are all directions, and the swing enters the basin along one path, where the basin
+//! can reach much further out (DFKI's v1 pendubot: sampled 2.9, the swing passes no closer
+//! than 11.5, catches from there hold up to about 28). Its [`approach_level`] runs the swing
+//! from hanging at rest (both `a = pi` and `a = -pi`) for [`APPROACH_TIME`] s at
+//! [`CHECK_DT`] s with levels `rho_s 2^(j / LEVELS_PER_OCTAVE)` above the sampled `rho_s`,
+//! `j = 1..=APPROACH_LEVELS`; a level catches when both runs end with `x' S x` below
+//! [`RECOVERED`] `rho`. It takes the geometric middle of the longest run of consecutive
+//! levels that catch, the level farthest from both edges of what the path allows.
 
 use crate::error::{Error, Result};
+use crate::law::Law;
 use crate::model::{InputKind, Model, State, Vec2};
 use crate::sim::{simulate, SimConfig, Status};
 use crate::swing_up::{cost, Options, SwingUpDesign};
@@ -26,6 +38,12 @@ pub const CHECK_DT: f64 = 1e-3;
 pub const RECOVERED: f64 = 1e-2;
 /// Geometric bisections after the bracket: the level is known to a factor `2^(1/2^6)`.
 pub const BISECTIONS: usize = 6;
+/// Length of the swings from hanging that [`approach_level`] runs, s (the leaderboards' run).
+pub const APPROACH_TIME: f64 = 10.0;
+/// Levels per doubling that [`approach_level`] tries.
+pub const LEVELS_PER_OCTAVE: usize = 8;
+/// Levels that [`approach_level`] tries above the sampled one: up to `2^10` times it.
+pub const APPROACH_LEVELS: usize = 10 * LEVELS_PER_OCTAVE;
 
 /// Directions with `x' S x = 1`, from a fixed-seed xorshift generator and Box-Muller.
 fn directions(s: &Matrix4<f64>, samples: usize) -> Result<Vec<[f64; 4]>> {
@@ -159,7 +177,65 @@ pub fn sampled_level(
 /// # Errors
 /// As [`SwingUpDesign::new`] and [`sampled_level`].
 pub fn swing_up_design(model: &Model, u_max: f64, options: &Options) -> Result<SwingUpDesign> {
-    SwingUpDesign::new(model, u_max, options, &sampled_level)
+    let design = SwingUpDesign::new(model, u_max, options, &sampled_level)?;
+    if options.rho.is_some() {
+        return Ok(design);
+    }
+    Ok(approach_level(model, design))
+}
+
+/// Whether `design` swings `model` up from hanging at rest (both signs of `pi`) and ends
+/// caught, `x' S x` below [`RECOVERED`] `rho`, after [`APPROACH_TIME`] s.
+pub fn catches_from_hanging(model: &Model, design: &SwingUpDesign) -> bool {
+    let mut cfg = SimConfig::new(APPROACH_TIME, CHECK_DT);
+    cfg.controller = Some(Law::SwingUp(*design));
+    cfg.log_every = (APPROACH_TIME / CHECK_DT).round() as usize;
+    let pi = std::f64::consts::PI;
+    [pi, -pi].iter().all(
+        |&a| match simulate(model, &State::new(a, 0.0, a, 0.0), &cfg) {
+            Ok(tr) if tr.status == Status::Completed => {
+                design.cost_to_go(&tr.x_final) < RECOVERED * design.rho
+            }
+            _ => false,
+        },
+    )
+}
+
+/// `design` with its level raised along the swing's approach when it does not catch from
+/// hanging (module notes); unchanged when it does, or when no level tried catches.
+pub fn approach_level(model: &Model, design: SwingUpDesign) -> SwingUpDesign {
+    if catches_from_hanging(model, &design) {
+        return design;
+    }
+    let level = |j: f64| design.rho * (j / LEVELS_PER_OCTAVE as f64).exp2();
+    let catches: Vec<bool> = (1..=APPROACH_LEVELS)
+        .map(|j| {
+            let rho = level(j as f64);
+            catches_from_hanging(model, &SwingUpDesign { rho, ..design })
+        })
+        .collect();
+    // The longest run of consecutive levels that catch, the lowest first on ties.
+    let (mut best, mut start) = (None::<(usize, usize)>, None);
+    for (i, &c) in catches.iter().chain([&false]).enumerate() {
+        match (c, start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                if best.is_none_or(|(b0, b1)| i - s > b1 - b0) {
+                    best = Some((s, i));
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    match best {
+        // Levels j = first + 1 ..= end (the vector holds j = 1..).
+        Some((first, end)) => SwingUpDesign {
+            rho: level((first + end + 1) as f64 / 2.0),
+            ..design
+        },
+        None => design,
+    }
 }
 
 #[cfg(test)]

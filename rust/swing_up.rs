@@ -29,8 +29,9 @@
 //!
 //! The catch: `u = -K x` (wrapped `x`) from the LQR at upright with `S` its cost-to-go;
 //! a lane switches to it when `x' S x < rho` and back to swinging only when
-//! `x' S x > hysteresis rho`. `rho` defaults to a sampled estimate ([`crate::basin::sampled_level`], through
-//! [`crate::basin::swing_up_design`]).
+//! `x' S x > hysteresis rho`. `rho` defaults to a sampled estimate
+//! ([`crate::basin::sampled_level`]), raised along the swing's approach where the swing from
+//! hanging does not catch with it ([`crate::basin::swing_up_design`]).
 
 use crate::control::Controller;
 use crate::error::{Error, Result};
@@ -85,9 +86,9 @@ pub struct Gains {
 }
 
 impl Gains {
-    /// Defaults tested on DFKI's v1 acrobot and pendubot (the pendubot with a catch level
-    /// `rho` of 20: the sampled one is too cautious there), Drake's acrobot, uniform rods and
-    /// the human arm (fully actuated). Gymnasium's acrobot reaches the top's energy with the
+    /// Defaults tested on DFKI's v1 acrobot and pendubot, Drake's acrobot, uniform rods and
+    /// the human arm (fully actuated), each with the default level of
+    /// [`crate::basin::swing_up_design`]. Gymnasium's acrobot reaches the top's energy with the
     /// acrobot's but does not enter the sampled basin within 10 s: tune `kp`, `kd`, `ke`,
     /// `kick` there.
     pub fn default_for(law: SwingLaw) -> Gains {
@@ -306,7 +307,23 @@ pub struct SwingUp<T = f64> {
 impl SwingUp<f64> {
     /// One run of `design`, swinging, delivering joint torques.
     pub fn new(design: &SwingUpDesign) -> Self {
-        SwingUp::from_fn(|_| design)
+        let d = design;
+        let e_top = d.links.p4 + d.links.p5;
+        SwingUp {
+            links: d.links,
+            law: d.law,
+            gains: d.gains,
+            u_max: d.u_max,
+            limit: [d.u_max, d.u_max],
+            input: InputKind::Joint,
+            k: d.k,
+            s: d.s,
+            rho: d.rho,
+            rho_exit: d.hysteresis * d.rho,
+            e_top,
+            inv_span: 1.0 / (2.0 * e_top),
+            caught: 0.0,
+        }
     }
 
     /// This controller delivering inputs of kind `input`, each joint's torque clamped also
@@ -336,28 +353,6 @@ impl SwingUp<f64> {
 }
 
 impl<T: Real> SwingUp<T> {
-    /// Lane `i` from `design(i)`, each swinging; the lanes share lane 0's law and gains.
-    #[inline(always)]
-    pub fn from_fn<'a>(design: impl Fn(usize) -> &'a SwingUpDesign) -> Self {
-        let first = design(0);
-        let lane = |f: &dyn Fn(&SwingUpDesign) -> f64| T::from_fn(|i| f(design(i)));
-        SwingUp {
-            links: Lumped::from_fn(|i| &design(i).links),
-            law: first.law,
-            gains: first.gains,
-            u_max: lane(&|d| d.u_max),
-            limit: [lane(&|d| d.u_max), lane(&|d| d.u_max)],
-            input: InputKind::Joint,
-            k: std::array::from_fn(|r| std::array::from_fn(|c| lane(&|d| d.k[r][c]))),
-            s: std::array::from_fn(|r| std::array::from_fn(|c| lane(&|d| d.s[r][c]))),
-            rho: lane(&|d| d.rho),
-            rho_exit: lane(&|d| d.hysteresis * d.rho),
-            e_top: lane(&|d| d.links.p4 + d.links.p5),
-            inv_span: lane(&|d| 1.0 / (2.0 * (d.links.p4 + d.links.p5))),
-            caught: T::splat(0.0),
-        }
-    }
-
     /// 1 where lanes are caught, 0 where they swing.
     pub fn caught(&self) -> T {
         self.caught

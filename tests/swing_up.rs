@@ -3,7 +3,7 @@
 //! passive one exactly 0; DFKI's v1 scores against DFKI's own energy-shaping entries; Drake's
 //! acrobot assertions; and a batch of swing-up runs against the runs one by one, bit for bit.
 
-use dip::basin::swing_up_design;
+use dip::basin::{catches_from_hanging, sampled_level, swing_up_design, LEVELS_PER_OCTAVE};
 use dip::law::Law;
 use dip::model::{Actuation, Model, State};
 use dip::performance::{performance_of_trajectory, Scoring};
@@ -30,17 +30,7 @@ fn run(model: &Model, design: &SwingUpDesign, x0: [f64; 4], t_end: f64) -> Traje
 /// `tol` rad and `tol_rate` rad/s of upright at the end and 10 times that over the last
 /// second.
 fn swings_up(model: &Model, u_max: f64, tol: f64, tol_rate: f64) -> Trajectory {
-    swings_up_with(model, u_max, &Options::default(), tol, tol_rate)
-}
-
-fn swings_up_with(
-    model: &Model,
-    u_max: f64,
-    options: &Options,
-    tol: f64,
-    tol_rate: f64,
-) -> Trajectory {
-    let design = swing_up_design(model, u_max, options).unwrap();
+    let design = swing_up_design(model, u_max, &Options::default()).unwrap();
     let tr = run(model, &design, HANGING, 10.0);
     assert_eq!(tr.status, Status::Completed);
     let passive = model.actuated().passive();
@@ -90,15 +80,42 @@ fn acrobot_on_dfki_v1_beats_dfkis_energy_pfl() {
 
 #[test]
 fn pendubot_on_dfki_v1_beats_dfkis_energy_pfl() {
-    // The sampled level (about 2.9) is too cautious for the pendubot's path into the basin
-    // (no catch within 10 s); from 15 to 30 the catch engages and holds.
     let m = dfki_robot("A.0", "2.0", Actuation::Shoulder);
-    let options = Options {
-        rho: Some(20.0),
+    let s = v1(&m, &swings_up(&m, 6.0, 1e-2, 0.1));
+    assert!(s > 0.594, "{s}");
+}
+
+#[test]
+fn the_level_is_raised_along_the_approach_only_where_the_sampled_one_does_not_catch() {
+    let sampled = |m: &Model| SwingUpDesign::new(m, 6.0, &Options::default(), &sampled_level);
+    // The acrobot's swing catches with the sampled level: the design keeps it.
+    let acrobot = dfki_robot("C.0", "3.0", Actuation::Elbow);
+    let s = sampled(&acrobot).unwrap();
+    assert!(catches_from_hanging(&acrobot, &s));
+    assert_eq!(
+        swing_up_design(&acrobot, 6.0, &Options::default()).unwrap(),
+        s
+    );
+    // The pendubot's swing passes outside the sampled level; the raised one catches, and so
+    // do the levels a step below and above it (it is inside the run of levels that do).
+    let pendubot = dfki_robot("A.0", "2.0", Actuation::Shoulder);
+    let s = sampled(&pendubot).unwrap();
+    assert!(!catches_from_hanging(&pendubot, &s));
+    let d = swing_up_design(&pendubot, 6.0, &Options::default()).unwrap();
+    assert!(d.rho > 2.0 * s.rho, "{} vs {}", d.rho, s.rho);
+    let step = (1.0 / LEVELS_PER_OCTAVE as f64).exp2();
+    for rho in [d.rho / step, d.rho, d.rho * step] {
+        assert!(
+            catches_from_hanging(&pendubot, &SwingUpDesign { rho, ..d }),
+            "{rho}"
+        );
+    }
+    // A level given is kept as given.
+    let given = Options {
+        rho: Some(s.rho),
         ..Options::default()
     };
-    let s = v1(&m, &swings_up_with(&m, 6.0, &options, 1e-2, 0.1));
-    assert!(s > 0.594, "{s}");
+    assert_eq!(swing_up_design(&pendubot, 6.0, &given).unwrap().rho, s.rho);
 }
 
 #[test]

@@ -362,7 +362,6 @@ def test_the_readmes_commands_parse_and_its_table_is_what_they_print(tmp_path, c
     runs = {
         "acrobot-v1": {},
         "pendubot-v1": {},
-        "pendubot-v1 --rho 20": {"rho": 20.0},
     }
     head = rows["figure"]
     for label, knobs in runs.items():

@@ -29,18 +29,13 @@ def wrapped(x):
     )
 
 
-# The pendubot's sampled level (about 2.9) is too cautious for the path its swing takes
-# into the basin: with it the catch never engages within 10 s; from rho = 15 to 30 it
-# does, and the saturated LQR holds (the default level is the open point of issue 12).
 @pytest.mark.parametrize(
-    ("design", "model", "actuated", "rho", "dfki_score"),
-    [("C.0", "3.0", "elbow", None, 0.728), ("A.0", "2.0", "shoulder", 20.0, 0.594)],
+    ("design", "model", "actuated", "dfki_score"),
+    [("C.0", "3.0", "elbow", 0.728), ("A.0", "2.0", "shoulder", 0.594)],
 )
-def test_dfki_v1_scenario_beats_dfkis_energy_shaping_entry(
-    design, model, actuated, rho, dfki_score
-):
+def test_dfki_v1_scenario_beats_dfkis_energy_shaping_entry(design, model, actuated, dfki_score):
     m = dfki_v1(design, model, actuated)
-    su = dip.swing_up(m, 6.0, rho=rho)
+    su = dip.swing_up(m, 6.0)
     tr = dip.simulate(m, HANGING, 10.0, 2e-3, controller=su)
     assert tr.status == "completed" and tr.input == "joint"
     passive = 0 if actuated == "elbow" else 1

@@ -293,7 +293,7 @@ impl PyTrajectory {
 ///     voltage or torque.
 /// i0 : (2,), optional
 ///     Initial armature currents, A (only with ``motors``; default zero).
-/// controller : Lqr, Schedule, Sum or callable, optional
+/// controller : Lqr, Schedule, Sum, SwingUp or callable, optional
 ///     What drives the run, instead of ``K``, ``x_ref``, ``u_ref`` and ``pid`` (giving both
 ///     is an error). A callable ``f(t, x) -> u`` gets the sample time and the mechanical
 ///     state ``(4,)`` and returns the input ``(2,)``, under the GIL at every sample (slow).

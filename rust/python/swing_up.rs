@@ -109,14 +109,17 @@ impl PySwingUp {
 ///     Torque limit of each driven joint, N m (> 0).
 /// kp, kd, ke, kick, kick_energy : float, optional
 ///     The swinging law's gains (units in the Rust docs, ``dip::swing_up``); defaults per law,
-///     tested on DFKI's v1 acrobot and pendubot (the pendubot with ``rho=20``: its sampled
-///     level is too cautious), Drake's acrobot, uniform rods and the human arm.
+///     tested on DFKI's v1 acrobot and pendubot, Drake's acrobot, uniform rods and the
+///     human arm.
 /// q, r : (4,), (2,), optional
 ///     The catch's LQR weights on ``[a1, a1', a2, a2']`` and the joint torques (default
 ///     ``[10, 1, 10, 1]``, ``[1, 1]``).
 /// rho : float, optional
 ///     The catch's entry level; default: the largest level whose ``samples`` sampled states
-///     the saturated LQR brings back within 5 s (``dip::basin``).
+///     the saturated LQR brings back within 5 s, raised when the swing from hanging at rest
+///     does not catch with it within 10 s to the middle of the levels at which it does
+///     (the sampled states lie in every direction, the swing comes in along one path;
+///     ``dip::basin``).
 /// hysteresis : float
 ///     Exit level over entry level (>= 1).
 #[pyfunction(name = "swing_up")]

@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from dip import _core
-from dip._core import InvalidParameterError, Lqr, Model, Motor, Pid, Schedule, Sum
+from dip._core import InvalidParameterError, Lqr, Model, Motor, Pid, Schedule, Sum, SwingUp
 from dip.sweep.progress import Progress, _Reporter
 from dip.sweep.result import SweepInterrupted, SweepResult, _allocate, _result, _store
 
@@ -175,7 +175,7 @@ def simulate_batch(
     chunk_size: int | None = None,
     progress: Progress = None,
     executor: Executor | None = None,
-    controller: Lqr | Schedule | Sum | None = None,
+    controller: Lqr | Schedule | Sum | SwingUp | None = None,
 ) -> SweepResult:
     """Many closed-loop runs at once: :func:`dip.simulate` over arrays of arguments.
 
@@ -227,12 +227,12 @@ def simulate_batch(
     executor : concurrent.futures.Executor, optional
         Where the chunks run (a process pool, ``distributed.Client.get_executor()``); None:
         here, on a Rust thread pool.
-    controller : Lqr, Schedule or Sum, optional
+    controller : Lqr, Schedule, Sum or SwingUp, optional
         What drives every run, instead of ``K``, ``x_ref``, ``u_ref`` and ``pid`` (giving
         both is an error; ``q``, ``r`` then only weigh the cost). One object drives every run
         alike, in vector lanes too. A callable is refused: it runs one run at a time under
         the GIL and cannot travel to an executor; call :func:`dip.simulate` per run. Without
-        an ``Lqr`` in it, the ``K`` column is NaN.
+        an ``Lqr`` in it, the ``K`` column is NaN; a ``SwingUp``'s is its catch's gain.
 
     Returns
     -------
