@@ -160,7 +160,9 @@ fn outside_fast_range<const L: usize>(
     mut c: Lanes<L>,
 ) -> (Lanes<L>, Lanes<L>) {
     for i in 0..L {
-        if !(x.0[i].abs() <= FAST_RANGE) {
+        // Written so that NaN takes this branch too.
+        let in_range = x.0[i].abs() <= FAST_RANGE;
+        if !in_range {
             (s.0[i], c.0[i]) = x.0[i].sin_cos();
         }
     }

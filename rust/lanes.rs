@@ -259,7 +259,7 @@ impl<const L: usize> Real for Lanes<L> {
         let mut out = x.map(|v| v.0);
         let k = k.map(|v| v.0);
         for (o, k) in out.as_flattened_mut().iter_mut().zip(k.as_flattened()) {
-            *o = *o + *k * c;
+            *o += *k * c;
         }
         out.map(Lanes)
     }
