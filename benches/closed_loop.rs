@@ -18,6 +18,7 @@
 
 use criterion::{black_box, BatchSize, BenchmarkId, Criterion, Throughput};
 use dip::basin::swing_up_design;
+use dip::batch_spec::{BatchSpec, Simd, Swept};
 use dip::fastmath;
 use dip::law::Law;
 use dip::linearize::linearize;
@@ -26,7 +27,7 @@ use dip::lqr::lqr;
 use dip::model::{InputKind, Model, State};
 use dip::motor::Motor;
 use dip::sim::{simulate, SimConfig, Simulator};
-use dip::sweep::{Batch, BatchSpec, Simd, Swept};
+use dip::sweep::Batch;
 use dip::swing_up::Options;
 use nalgebra::{DMatrix, Matrix2x4};
 use std::time::Instant;

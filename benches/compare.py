@@ -10,7 +10,8 @@ Implementations:
   dip.simulate            one run (log_every large: logging is not measured)
   dip.simulate, callable  the same run with ``controller=f``, a Python ``f(t, x) = -K x``
                           called at every step (its cost per call is printed)
-  dip batch               dip.simulate_batch on all cores: vector lanes, and one run at a time
+  dip batch               dip.simulate_batch on all cores: vector lanes, and one run at a time;
+                          and the lanes with a DC motor on each joint (maxon RE 25 + GP 32 A)
   NumPy step loop         plain Python, a numpy array per state, np.linalg.solve per stage
   NumPy batch             the same arithmetic vectorised over runs, arrays of shape (runs,)
   SciPy solve_ivp         RK45, rtol 1e-10, atol 1e-12, u = -K x inside the right-hand side
@@ -123,6 +124,17 @@ def dip_batch_fns(K: np.ndarray, x0s: np.ndarray, t_end: float) -> list[tuple[st
 
         fns.append((f"dip.simulate_batch, {label} ({threads} threads)", run))
     return fns
+
+
+def dip_motor_batch(K: np.ndarray, x0s: np.ndarray, t_end: float) -> np.ndarray:
+    """The batch of :func:`dip_batch_fns` with a maxon RE 25 + GP 32 A on each joint (the
+    torque becomes a voltage; two armature currents join the state): its own system, timed
+    against the bare batch."""
+    motor = dip.Motor.maxon_re25_gp32a()
+    res = dip.simulate_batch(
+        dip.Model.uniform_rods(), x0s, t_end, DT, K=K, motors=motor, progress=False
+    )
+    return np.asarray(res.x_final)
 
 
 # ---------------------------------------------------------------------------- NumPy
@@ -364,6 +376,17 @@ def main() -> int:
     t, x = median_time(fn_off)
     same = "bit for bit" if np.array_equal(x, ref_batch) else "DIFFERENT BITS"
     add(name_off, t, runs * n1, f"{runs} runs x {n1} steps", same)
+    bare_ns = rows[-2][1]
+    t, x = median_time(lambda: dip_motor_batch(K, x0s, t_end))
+    upright = float(np.max(np.abs(x[:, :4])))
+    ns = add(
+        name.replace("simulate_batch", "simulate_batch with DC motors"),
+        t,
+        runs * n1,
+        f"{runs} runs x {n1} steps",
+        f"own system; max |x(1 s)| {upright:.1e}",
+    )
+    print(f"  the DC motors cost {ns / bare_ns:.2f}x the bare links per run-step")
 
     nl = round(t_loop / DT)
     ref_loop = dip_single(K, t_loop)

@@ -21,6 +21,7 @@
 
 pub mod armature;
 pub mod basin;
+pub mod batch_spec;
 pub mod closed_loop;
 mod coefficient_range;
 pub mod control;

@@ -190,7 +190,7 @@ impl PySchedule {
             return Err(to_py_err(Error::shape(
                 "t",
                 "(n,)",
-                crate::sweep::shape_text(&ts),
+                crate::batch_spec::shape_text(&ts),
             )));
         }
         let (us, uv) = float_array(u, "u")?;
@@ -198,7 +198,7 @@ impl PySchedule {
             return Err(to_py_err(Error::shape(
                 "u",
                 format!("({}, 2): one input per time", ts[0]),
-                crate::sweep::shape_text(&us),
+                crate::batch_spec::shape_text(&us),
             )));
         }
         let inputs = uv.chunks(2).map(|c| [c[0], c[1]]).collect();
@@ -385,7 +385,7 @@ fn checked_output(out: &Bound<'_, PyAny>, t: f64) -> PyResult<[f64; 2]> {
         return Err(to_py_err(Error::shape(
             "controller(t, x)",
             format!("(2,), the input in the run's input kind (at t = {t})"),
-            crate::sweep::shape_text(&shape),
+            crate::batch_spec::shape_text(&shape),
         )));
     }
     if let Some(j) = v.iter().position(|x| !x.is_finite()) {

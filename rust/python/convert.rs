@@ -140,7 +140,7 @@ pub(crate) fn float_array(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<(Vec<u
     Ok((shape, values))
 }
 
-pub(crate) use crate::sweep::shape_text;
+pub(crate) use crate::batch_spec::shape_text;
 
 pub(crate) fn vector<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
     let (shape, v) = float_array(obj, name)?;

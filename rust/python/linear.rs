@@ -67,7 +67,7 @@ fn equilibrium(
         return Err(to_py_err(Error::shape(
             name,
             format!("({len},)"),
-            crate::sweep::shape_text(&shape),
+            crate::batch_spec::shape_text(&shape),
         )));
     }
     crate::error::check_finite(name, &v).py()?;

@@ -112,8 +112,8 @@ fn owned_array<'py>(
     if got != shape {
         return Err(to_py_err(Error::shape(
             name,
-            crate::sweep::shape_text(shape),
-            crate::sweep::shape_text(&got),
+            crate::batch_spec::shape_text(shape),
+            crate::batch_spec::shape_text(&got),
         )));
     }
     Ok(PyArray1::from_vec(obj.py(), v))
@@ -189,7 +189,7 @@ impl PyTrajectory {
             return Err(to_py_err(Error::shape(
                 "t",
                 "(n,)",
-                crate::sweep::shape_text(&shape),
+                crate::batch_spec::shape_text(&shape),
             )));
         };
         Ok(PyTrajectory {

@@ -14,6 +14,7 @@ use super::actuators::{motor_pair, pid_pair};
 use super::controllers::{law_of, Failures};
 use super::convert::*;
 use super::model::PyModel;
+use crate::batch_spec::{shape_text, BatchSpec, Links, Simd, Swept};
 use crate::error::Error;
 use crate::lockstep::Isa;
 use crate::model::{Actuation, InputKind, Model, State, Vec2};
@@ -21,7 +22,7 @@ use crate::motor::{Motor, Mounting};
 use crate::pid::Pid;
 use crate::sim::SimConfig;
 use crate::summary::Outcome;
-use crate::sweep::{shape_text, Batch, BatchSpec, Links, RunError, Simd, Swept};
+use crate::sweep::{Batch, RunError};
 use nalgebra::Matrix2x4;
 use numpy::{
     Element, IxDyn, PyArray1, PyArrayDyn, PyArrayMethods, PyReadwriteArray, PyUntypedArrayMethods,
@@ -42,8 +43,14 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(design_lqr, m)?)?;
     m.add_function(wrap_pyfunction!(as_float_array, m)?)?;
     m.add_function(wrap_pyfunction!(as_real, m)?)?;
-    m.add("DEFAULT_Q", PyTuple::new(m.py(), crate::sweep::DEFAULT_Q)?)?;
-    m.add("DEFAULT_R", PyTuple::new(m.py(), crate::sweep::DEFAULT_R)?)?;
+    m.add(
+        "DEFAULT_Q",
+        PyTuple::new(m.py(), crate::batch_spec::DEFAULT_Q)?,
+    )?;
+    m.add(
+        "DEFAULT_R",
+        PyTuple::new(m.py(), crate::batch_spec::DEFAULT_R)?,
+    )?;
     m.add(
         "STATUS_NAMES",
         PyTuple::new(m.py(), crate::sim::STATUS_NAMES)?,
@@ -94,8 +101,8 @@ fn design_lqr<'py>(
         None,
         &State::zeros(),
         None,
-        q.unwrap_or(crate::sweep::DEFAULT_Q),
-        r.unwrap_or(crate::sweep::DEFAULT_R),
+        q.unwrap_or(crate::batch_spec::DEFAULT_Q),
+        r.unwrap_or(crate::batch_spec::DEFAULT_R),
     )
     .py()?;
     // One row per driven joint, as dip.lqr gives on model.linearize().
