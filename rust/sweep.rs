@@ -7,9 +7,9 @@
 //!
 //! # Same numbers as one by one
 //! Each run is the run [`crate::sim::simulate`] does with the same model, initial state and
-//! [`SimConfig`], through the same closed loop ([`crate::closed_loop`]): one at a time, or
-//! in lock-step groups of runs that share a grid and a plant kind, one run per vector lane
-//! ([`crate::lockstep`]). A designed `K` is `lqr(A, B, diag(q), diag(r))` on
+//! [`crate::sim::SimConfig`], through the same closed loop ([`crate::closed_loop`]): one at
+//! a time, or in lock-step groups of runs that share a grid and a plant kind, one run per
+//! vector lane ([`crate::lockstep`]). A designed `K` is `lqr(A, B, diag(q), diag(r))` on
 //! `linearize(links, x_ref)` (with the motors folded in when there are motors). So every
 //! number is bit for bit what a one-by-one run gives, whatever the number of threads or the
 //! instruction set: a run is independent of the others and rayon only decides which thread
