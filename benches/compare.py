@@ -384,7 +384,7 @@ def main() -> int:
         t,
         runs * n1,
         f"{runs} runs x {n1} steps",
-        f"own system; max |x(1 s)| {upright:.1e}",
+        f"own system; max |x| at the end {upright:.1e}",
     )
     print(f"  the DC motors cost {ns / bare_ns:.2f}x the bare links per run-step")
 
