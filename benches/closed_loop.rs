@@ -5,7 +5,8 @@
 //!
 //! Also a batch of 10,000 runs of 1 s on 1 thread and on all cores (`batch/`), on each
 //! instruction set with bare links and with DC motors, and the batch's set-up per run; and
-//! a swing-up sweep over initial states in lock-step lanes against that LQR batch.
+//! a swing-up sweep over initial states in lock-step lanes against that LQR batch and
+//! against its own catch over the same initial states.
 //!
 //! `cargo bench --bench closed_loop` prints criterion's figures and then a summary in
 //! nanoseconds per plant step and per sine/cosine pair (throughput over an array, and latency
@@ -354,8 +355,9 @@ fn batch_summary() {
 }
 
 /// The swing-up over a grid of initial states (angles over a full turn, at rest) on the
-/// LQR batch's model and grid, one thread, against that LQR batch in the same process: ns
-/// per run-step on each instruction set.
+/// LQR batch's model and grid, one thread, against that LQR batch (near upright) and against
+/// the same sweep of the swing-up's catch alone (the same large angles) in the same process:
+/// ns per run-step on each instruction set.
 fn swing_up_summary(lqr_spec: &BatchSpec, only: Option<&str>) {
     let model = Model::uniform_rods(0.5, 0.5, 1.0, 1.0).unwrap();
     let design = swing_up_design(&model, 15.0, &Options::default()).unwrap();
@@ -370,9 +372,20 @@ fn swing_up_summary(lqr_spec: &BatchSpec, only: Option<&str>) {
     let mut base = lqr_spec.base.clone();
     base.controller = Some(Law::SwingUp(design));
     let mut swing = BatchSpec::new(model, State::zeros(), base);
-    swing.x0 = Swept::new("x0", vec![x0s.len()], x0s).unwrap();
+    swing.x0 = Swept::new("x0", vec![x0s.len()], x0s.clone()).unwrap();
+    // The region-of-attraction sweep of the catch alone over the same starts: the swing-up's
+    // LQR gain on joint torques, clamped at the same limit, no angle limit.
+    let mut catch_base = lqr_spec.base.clone();
+    catch_base.u_max = Some(nalgebra::Vector2::new(15.0, 15.0));
+    catch_base.input = Some(InputKind::Joint);
+    let mut catch = BatchSpec::new(model, State::zeros(), catch_base);
+    catch.x0 = Swept::new("x0", vec![x0s.len()], x0s).unwrap();
+    catch.k = Some(Swept::scalar(
+        "k",
+        Matrix2x4::from_fn(|r, c| design.k[r][c]),
+    ));
     println!(
-        "swing-up sweep of {} runs of {} s at dt = {} (uniform rods, u_max 15 N m), ns per run-step, 1 thread, best of 3:",
+        "swing-up sweep of {} runs of {} s at dt = {} (uniform rods, u_max 15 N m), ns per run-step, 1 thread, best of 3, against the LQR batch above and against the swing-up's catch alone over the same starts:",
         n * n,
         lqr_spec.base.t_end,
         lqr_spec.base.dt
@@ -384,12 +397,15 @@ fn swing_up_summary(lqr_spec: &BatchSpec, only: Option<&str>) {
         }
         swing.simd = Simd::Isa(isa);
         spec.simd = Simd::Isa(isa);
+        catch.simd = Simd::Isa(isa);
         let up = per_run_step(&Batch::new(swing.clone()).unwrap(), 1);
         let lqr = per_run_step(&Batch::new(spec.clone()).unwrap(), 1);
+        let same_starts = per_run_step(&Batch::new(catch.clone()).unwrap(), 1);
         println!(
-            "  {:<18} swing-up {up:6.1}   LQR batch {lqr:6.1}   ({:.2}x)",
+            "  {:<18} swing-up {up:6.1}   LQR batch {lqr:6.1} ({:.2}x)   catch over the same starts {same_starts:6.1} ({:.2}x)",
             isa.name(),
-            up / lqr
+            up / lqr,
+            up / same_starts
         );
     }
 }
