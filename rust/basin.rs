@@ -15,13 +15,13 @@
 //! [`swing_up_design`] is the swing-up's design with this level, raised along the swing's
 //! approach where the swing from hanging does not catch with it: the sampled directions
 //! are all directions, and the swing enters the basin along one path, where the basin
-//! can reach much further out (DFKI's v1 pendubot: sampled 2.9, the swing passes no closer
-//! than 11.5, catches from there hold up to about 28). Its [`approach_level`] runs the swing
-//! from hanging at rest (both `a = pi` and `a = -pi`) for [`APPROACH_TIME`] s at
-//! [`CHECK_DT`] s with levels `rho_s 2^(j / LEVELS_PER_OCTAVE)` above the sampled `rho_s`,
-//! `j = 1..=APPROACH_LEVELS`; a level catches when both runs end with `x' S x` below
-//! [`RECOVERED`] `rho`. It takes the geometric middle of the longest run of consecutive
-//! levels that catch, the level farthest from both edges of what the path allows.
+//! can reach much further out (DFKI's v1 pendubot, README "Swing-up"). Its
+//! [`approach_level`] runs the swing from hanging at rest (both `a = pi` and `a = -pi`) for
+//! [`APPROACH_TIME`] s at [`CHECK_DT`] s with levels `rho_s 2^(j / LEVELS_PER_OCTAVE)` above
+//! the sampled `rho_s`, `j = 1..=APPROACH_LEVELS`; a level catches when both runs end with
+//! `x' S x` below [`RECOVERED`] `rho`. It takes the geometric middle of the longest run of
+//! consecutive levels that catch, the level farthest from both edges of what the path
+//! allows.
 
 use crate::error::{Error, Result};
 use crate::law::Law;
