@@ -372,11 +372,10 @@ def main() -> int:
 
     (name, fn), (name_off, fn_off) = dip_batch_fns(K, x0s, t_end)
     t, ref_batch = median_time(fn)
-    add(name, t, runs * n1, f"{runs} runs x {n1} steps", "reference")
+    bare_ns = add(name, t, runs * n1, f"{runs} runs x {n1} steps", "reference")
     t, x = median_time(fn_off)
     same = "bit for bit" if np.array_equal(x, ref_batch) else "DIFFERENT BITS"
     add(name_off, t, runs * n1, f"{runs} runs x {n1} steps", same)
-    bare_ns = rows[-2][1]
     t, x = median_time(lambda: dip_motor_batch(K, x0s, t_end))
     upright = float(np.max(np.abs(x[:, :4])))
     ns = add(
