@@ -336,8 +336,8 @@ fn jacobian<const N: usize, P: Plant<f64, N>>(
     plant: &P,
     x: &[f64; N],
     cmd: &[f64; 2],
-) -> DMatrix<f64> {
-    let mut jac = DMatrix::<f64>::zeros(N, N);
+) -> [[f64; N]; N] {
+    let mut jac = [[0.0; N]; N];
     for j in 0..N {
         let h = 1e-6 * x[j].abs().max(1e-3);
         let (mut up, mut down) = (*x, *x);
@@ -345,7 +345,7 @@ fn jacobian<const N: usize, P: Plant<f64, N>>(
         down[j] -= h;
         let (fu, fd) = (plant.deriv(&up, cmd), plant.deriv(&down, cmd));
         for i in 0..N {
-            jac[(i, j)] = (fu[i] - fd[i]) / (2.0 * h);
+            jac[i][j] = (fu[i] - fd[i]) / (2.0 * h);
         }
     }
     jac
@@ -364,10 +364,11 @@ pub fn max_stable_step<const N: usize, P: Plant<f64, N>>(
     step_limit_of(&jacobian(plant, x, cmd))
 }
 
-fn step_limit_of(jac: &DMatrix<f64>) -> f64 {
+fn step_limit_of<const N: usize>(jac: &[[f64; N]; N]) -> f64 {
+    let jac = DMatrix::from_fn(N, N, |i, j| jac[i][j]);
     // A guard that cannot evaluate the plant must not refuse every step: without the
     // eigenvalues (a non-finite Jacobian, say) there is no limit to enforce.
-    eigenvalues(jac).map_or(f64::INFINITY, |e| rk4_step_limit(&e))
+    eigenvalues(&jac).map_or(f64::INFINITY, |e| rk4_step_limit(&e))
 }
 
 /// `None` if RK4 at step `dt` is stable for the plant's modes at `x` under `cmd`, else the
@@ -381,7 +382,7 @@ pub fn unstable_step<const N: usize, P: Plant<f64, N>>(
 ) -> Option<f64> {
     let jac = jacobian(plant, x, cmd);
     let norm = jac
-        .row_iter()
+        .iter()
         .map(|r| r.iter().map(|v| v.abs()).sum::<f64>())
         .fold(0.0, f64::max);
     if dt * norm <= RK4_LEFT_HALF_PLANE_RADIUS {

@@ -93,9 +93,20 @@ struct Lookups {
     v_max: Option<Lookup>,
 }
 
-/// What one thread runs at a time: runs in lock-step on an instruction set, or one run on
-/// its own (`None`).
-struct Work(Option<Isa>, Vec<Plan>);
+/// What one thread runs at a time: consecutive runs of a block (their plans' positions) in
+/// lock-step on an instruction set, or one run on its own (`None`).
+struct Work(Option<Isa>, Range<usize>);
+
+/// A block's plans, every one checked to be `Ok` before any runs.
+type Plans = [std::result::Result<Plan, RunError>];
+
+/// The plan of a checked block.
+fn checked(p: &std::result::Result<Plan, RunError>) -> &Plan {
+    match p {
+        Ok(p) => p,
+        Err(_) => unreachable!("a block with a bad run returns its error before running"),
+    }
+}
 
 /// What a designed gain depends on: offsets into links, n, q, r.
 type DesignKey = [usize; 7];
@@ -471,18 +482,21 @@ impl Batch {
             let mut outcomes = Vec::with_capacity(runs.len());
             for start in runs.clone().step_by(PLAN_BLOCK) {
                 let block = start..(start + PLAN_BLOCK).min(runs.end);
-                let plans: Vec<std::result::Result<Plan, RunError>> = block
+                // The plans stay where the parallel collect wrote them: groups are ranges of
+                // them, not copies.
+                let mut plans: Vec<std::result::Result<Plan, RunError>> = block
                     .into_par_iter()
                     .map(|run| self.plan(run, &designs))
                     .collect();
-                let plans = plans
-                    .into_iter()
-                    .collect::<std::result::Result<Vec<_>, _>>()?;
-                let work = self.work_items(plans);
+                // The first bad run in run order is the error returned.
+                if let Some(bad) = plans.iter().position(|p| p.is_err()) {
+                    plans.swap_remove(bad)?;
+                }
+                let work = self.work_items(&plans);
                 let done: Vec<Vec<Option<Outcome>>> = work
                     .into_par_iter()
                     .with_max_len(1)
-                    .map(|Work(isa, plans)| self.execute(isa, &plans, stop))
+                    .map(|Work(isa, range)| self.execute(isa, &plans[range], stop))
                     .collect();
                 outcomes.extend(done.into_iter().flatten());
             }
@@ -512,17 +526,20 @@ impl Batch {
 
     /// The plans cut into what one thread runs at a time: lock-step groups of consecutive
     /// runs that can share lanes, in run order (one run each without lanes).
-    fn work_items(&self, plans: Vec<Plan>) -> Vec<Work> {
+    fn work_items(&self, plans: &Plans) -> Vec<Work> {
         let Some(isa) = self.isa else {
-            return plans.into_iter().map(|p| Work(None, vec![p])).collect();
+            return (0..plans.len()).map(|i| Work(None, i..i + 1)).collect();
         };
-        let mut work: Vec<Work> = Vec::new();
-        for p in plans {
+        let mut work: Vec<Work> = Vec::with_capacity(plans.len().div_ceil(isa.lanes()));
+        for (i, p) in plans.iter().enumerate() {
             match work.last_mut() {
-                Some(Work(_, g)) if g.len() < isa.lanes() && g[0].shares_lanes_with(&p) => {
-                    g.push(p)
+                Some(Work(_, g))
+                    if g.len() < isa.lanes()
+                        && checked(&plans[g.start]).shares_lanes_with(checked(p)) =>
+                {
+                    g.end = i + 1
                 }
-                _ => work.push(Work(Some(isa), vec![p])),
+                _ => work.push(Work(Some(isa), i..i + 1)),
             }
         }
         work
@@ -530,9 +547,10 @@ impl Batch {
 
     /// Runs `plans` (one group) and summarises them; `None` for a run still going when `stop`
     /// was set.
-    fn execute(&self, isa: Option<Isa>, plans: &[Plan], stop: &AtomicBool) -> Vec<Option<Outcome>> {
+    fn execute(&self, isa: Option<Isa>, plans: &Plans, stop: &AtomicBool) -> Vec<Option<Outcome>> {
         let runs: Vec<LaneRun> = plans
             .iter()
+            .map(checked)
             .map(|p| LaneRun {
                 prepared: &p.run,
                 q: p.q,
@@ -545,7 +563,7 @@ impl Batch {
         };
         run_group(isa, &runs, keep, stop)
             .into_iter()
-            .zip(plans)
+            .zip(plans.iter().map(checked))
             .map(|(end, p)| end.map(|e| outcome(e, p)))
             .collect()
     }
