@@ -226,9 +226,10 @@ where
         self.active & (1u64 << i) != 0
     }
 
-    /// Appends the sample `(x, u, cmd, tau)` at time `t` to lane `i`'s log.
+    /// Appends the sample `(x, u, cmd, tau)` at `step` to lane `i`'s log.
     #[inline(always)]
-    fn record(&mut self, i: usize, t: f64, x: &[T; N], u: &[T; 2], cmd: &[T; 2], tau: &[T; 2]) {
+    fn record(&mut self, i: usize, x: &[T; N], u: &[T; 2], cmd: &[T; 2], tau: &[T; 2]) {
+        let t = self.step as f64 * self.grid.dt;
         if let Some(log) = &mut self.logs[i] {
             log.t.push(t);
             log.x.extend((0..4).map(|j| x[j].lane(i)));
@@ -292,7 +293,7 @@ where
         let t = self.step as f64 * self.grid.dt;
         for i in 0..self.runs {
             if let (true, Some(status)) = (self.is_active(i), status(i)) {
-                self.record(i, t, &x, &u, &cmd, &tau);
+                self.record(i, &x, &u, &cmd, &tau);
                 let inputs = [u[0].lane(i), u[1].lane(i), cmd[0].lane(i), cmd[1].lane(i)];
                 let status = unless_non_finite(status, inputs.iter(), t);
                 self.finish(i, status, &obs);
@@ -310,38 +311,23 @@ where
         let end = g.n_steps.min(self.step.saturating_add(max_steps));
         let log_every = g.log_every.unwrap_or(usize::MAX);
         let lim = T::splat(g.angle_limit);
-        // What changes every step lives in locals, written back to `self` only around the
-        // rare calls that read it there (a run ending, a lane parked): kept in `self`, it
-        // went through memory every step, and reading halves written as a whole (or the
-        // reverse) stalled the single run by about a third of a step.
-        let (mut x, mut u, mut cmd) = (self.x, self.u, self.cmd);
-        let (mut step, mut next_control, mut next_log) =
-            (self.step, self.next_control, self.next_log);
-        let mut observer = self.observer;
-        macro_rules! store {
-            () => {
-                (self.x, self.u, self.cmd) = (x, u, cmd);
-                (self.step, self.next_control, self.next_log) = (step, next_control, next_log);
-                self.observer = observer;
-            };
-        }
-        while step < end {
-            if step == next_control {
-                let t = step as f64 * g.dt;
-                (cmd, u) = self.controller.update(&self.plant, t, &x);
-                next_control += g.control_every;
+        while self.step < end {
+            if self.step == self.next_control {
+                let t = self.step as f64 * g.dt;
+                (self.cmd, self.u) = self.controller.update(&self.plant, t, &self.x);
+                self.next_control += g.control_every;
             }
+            let (x, u, cmd) = (self.x, self.u, self.cmd);
             let tau = self.plant.joint_torques(&x, &cmd);
-            observer.sample(step, &x, &u, &cmd, &tau);
-            let logged = step == next_log;
+            self.observer.sample(self.step, &x, &u, &cmd, &tau);
+            let logged = self.step == self.next_log;
             if logged {
-                let t = step as f64 * g.dt;
                 for i in 0..self.runs {
                     if self.is_active(i) {
-                        self.record(i, t, &x, &u, &cmd, &tau);
+                        self.record(i, &x, &u, &cmd, &tau);
                     }
                 }
-                next_log = next_log.saturating_add(log_every);
+                self.next_log = self.next_log.saturating_add(log_every);
             }
             let plant = self.plant;
             // Inlined: a closure left out of line returns its state through memory and
@@ -354,25 +340,24 @@ where
             );
             let ended_non_finite = !T::all_finite(&next);
             if ended_non_finite {
-                store!();
-                let t = step as f64 * g.dt;
+                let t = self.step as f64 * g.dt;
+                let obs = self.observer;
                 for i in 0..self.runs {
                     if self.is_active(i) && !next.iter().all(|v| v.lane(i).is_finite()) {
                         if !logged {
-                            self.record(i, t, &x, &u, &cmd, &tau);
+                            self.record(i, &x, &u, &cmd, &tau);
                         }
-                        self.finish(i, Status::NonFinite { t }, &observer);
+                        self.finish(i, Status::NonFinite { t }, &obs);
                     }
                 }
             }
-            observer.stepped();
-            x = next;
-            step += 1;
-            let (a1, a2) = (x[0].abs(), x[2].abs());
+            self.observer.stepped();
+            self.x = next;
+            self.step += 1;
+            let (a1, a2) = (self.x[0].abs(), self.x[2].abs());
             let ended_on_angle = a1.any_gt(lim) | a2.any_gt(lim);
             if ended_on_angle {
-                store!();
-                let t = step as f64 * g.dt;
+                let t = self.step as f64 * g.dt;
                 let lim = g.angle_limit;
                 self.end_lanes(|i| {
                     let (over1, over2) = (a1.lane(i) > lim, a2.lane(i) > lim);
@@ -381,15 +366,12 @@ where
                 });
             }
             if ended_non_finite || ended_on_angle {
-                store!();
                 if self.is_done() {
                     return true;
                 }
                 self.park_ended();
-                (x, u, cmd) = (self.x, self.u, self.cmd);
             }
         }
-        store!();
         if self.step == g.n_steps {
             self.end_lanes(|_| Some(Status::Completed));
             return true;
@@ -410,7 +392,7 @@ where
                     .as_ref()
                     .is_some_and(|l| l.t.last() == Some(&t));
                 if !logged {
-                    self.record(i, t, &x, &u, &cmd, &tau);
+                    self.record(i, &x, &u, &cmd, &tau);
                 }
                 self.finish(i, Status::Interrupted { t }, &obs);
             }
