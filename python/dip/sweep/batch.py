@@ -60,7 +60,7 @@ def _chunk_size(spec: dict, threads: int | None, executor: Executor | None) -> i
     runs, steps = spec["runs"], max(int(spec["n_steps"]), 1)
     if executor is None:
         n = threads or os.cpu_count() or 1
-        size = max(4 * n, math.ceil(3e6 * n / steps))
+        size = max(4 * n, math.ceil(1e7 * n / steps))
         size = min(size, _CHUNK_RUNS)
     else:
         size = min(math.ceil(2e7 / steps), math.ceil(runs / 16))
