@@ -144,7 +144,6 @@ where
     /// a parked lane rests. The held input before the first sample is `u0` (it is replaced
     /// there).
     #[allow(clippy::too_many_arguments)]
-    #[inline(always)]
     pub fn new(
         plant: P,
         controller: C,
@@ -245,7 +244,6 @@ where
     }
 
     /// Ends lane `i` at the current step with `status`, keeping `obs`'s result for it.
-    #[inline(always)]
     fn finish(&mut self, i: usize, status: Status, obs: &O) {
         self.ended[i] = Some(Ended {
             status,
@@ -258,7 +256,11 @@ where
     }
 
     /// Parks every lane that holds no running run.
-    #[inline(always)]
+    // Out of line, as every path that ends a run: kept apart, the hot loop is smaller and
+    // each copy of the loop (plant x controller x lane width) compiles in less time. Bits are
+    // unchanged: `Lanes` is plain arrays, whatever instruction set compiles it.
+    #[cold]
+    #[inline(never)]
     fn park_ended(&mut self) {
         for i in 0..T::LANES {
             if !self.is_active(i) {
@@ -278,7 +280,8 @@ where
     /// Ends the running lanes for which `status` says how, at the current step: the
     /// controller updates if it is due (on a copy: the lanes that go on take their own
     /// update), and the sample goes into the observer (a copy too) and the log.
-    #[inline(always)]
+    #[cold]
+    #[inline(never)]
     fn end_lanes(&mut self, status: impl Fn(usize) -> Option<Status>) {
         let (cmd, u) = if self.step == self.next_control {
             let mut c = self.controller.clone();
@@ -297,6 +300,32 @@ where
                 let inputs = [u[0].lane(i), u[1].lane(i), cmd[0].lane(i), cmd[1].lane(i)];
                 let status = unless_non_finite(status, inputs.iter(), t);
                 self.finish(i, status, &obs);
+            }
+        }
+    }
+
+    /// Ends the running lanes whose step from the current sample `(x, u, cmd, tau)` gave the
+    /// non-finite state `next`, at the current step; `logged`: the sample is in the log.
+    #[allow(clippy::too_many_arguments)]
+    #[cold]
+    #[inline(never)]
+    fn end_non_finite(
+        &mut self,
+        next: &[T; N],
+        logged: bool,
+        x: &[T; N],
+        u: &[T; 2],
+        cmd: &[T; 2],
+        tau: &[T; 2],
+    ) {
+        let t = self.step as f64 * self.grid.dt;
+        let obs = self.observer;
+        for i in 0..self.runs {
+            if self.is_active(i) && !next.iter().all(|v| v.lane(i).is_finite()) {
+                if !logged {
+                    self.record(i, x, u, cmd, tau);
+                }
+                self.finish(i, Status::NonFinite { t }, &obs);
             }
         }
     }
@@ -340,16 +369,7 @@ where
             );
             let ended_non_finite = !T::all_finite(&next);
             if ended_non_finite {
-                let t = self.step as f64 * g.dt;
-                let obs = self.observer;
-                for i in 0..self.runs {
-                    if self.is_active(i) && !next.iter().all(|v| v.lane(i).is_finite()) {
-                        if !logged {
-                            self.record(i, &x, &u, &cmd, &tau);
-                        }
-                        self.finish(i, Status::NonFinite { t }, &obs);
-                    }
-                }
+                self.end_non_finite(&next, logged, &x, &u, &cmd, &tau);
             }
             self.observer.stepped();
             self.x = next;
