@@ -340,23 +340,37 @@ where
         let end = g.n_steps.min(self.step.saturating_add(max_steps));
         let log_every = g.log_every.unwrap_or(usize::MAX);
         let lim = T::splat(g.angle_limit);
-        while self.step < end {
-            if self.step == self.next_control {
-                let t = self.step as f64 * g.dt;
-                (self.cmd, self.u) = self.controller.update(&self.plant, t, &self.x);
-                self.next_control += g.control_every;
+        // What changes every step lives in locals, written back to `self` only before the
+        // rare calls that read it there (runs ending, lanes parked): kept in `self`, the
+        // state went through memory every step, and the next step's load of it, in other
+        // widths than it was stored in, waited for the store (no store-to-load forwarding).
+        let (mut x, mut u, mut cmd) = (self.x, self.u, self.cmd);
+        let (mut step, mut next_control, mut next_log) =
+            (self.step, self.next_control, self.next_log);
+        macro_rules! store {
+            () => {
+                (self.x, self.u, self.cmd) = (x, u, cmd);
+                (self.step, self.next_control, self.next_log) = (step, next_control, next_log);
+            };
+        }
+        while step < end {
+            if step == next_control {
+                let t = step as f64 * g.dt;
+                (cmd, u) = self.controller.update(&self.plant, t, &x);
+                next_control += g.control_every;
             }
-            let (x, u, cmd) = (self.x, self.u, self.cmd);
             let tau = self.plant.joint_torques(&x, &cmd);
-            self.observer.sample(self.step, &x, &u, &cmd, &tau);
-            let logged = self.step == self.next_log;
+            self.observer.sample(step, &x, &u, &cmd, &tau);
+            let logged = step == next_log;
             if logged {
+                // `record` reads the sample's time from `self.step`.
+                self.step = step;
                 for i in 0..self.runs {
                     if self.is_active(i) {
                         self.record(i, &x, &u, &cmd, &tau);
                     }
                 }
-                self.next_log = self.next_log.saturating_add(log_every);
+                next_log = next_log.saturating_add(log_every);
             }
             let plant = self.plant;
             // Inlined: a closure left out of line returns its state through memory and
@@ -369,15 +383,17 @@ where
             );
             let ended_non_finite = !T::all_finite(&next);
             if ended_non_finite {
+                store!();
                 self.end_non_finite(&next, logged, &x, &u, &cmd, &tau);
             }
             self.observer.stepped();
-            self.x = next;
-            self.step += 1;
-            let (a1, a2) = (self.x[0].abs(), self.x[2].abs());
+            x = next;
+            step += 1;
+            let (a1, a2) = (x[0].abs(), x[2].abs());
             let ended_on_angle = a1.any_gt(lim) | a2.any_gt(lim);
             if ended_on_angle {
-                let t = self.step as f64 * g.dt;
+                store!();
+                let t = step as f64 * g.dt;
                 let lim = g.angle_limit;
                 self.end_lanes(|i| {
                     let (over1, over2) = (a1.lane(i) > lim, a2.lane(i) > lim);
@@ -386,12 +402,15 @@ where
                 });
             }
             if ended_non_finite || ended_on_angle {
+                store!();
                 if self.is_done() {
                     return true;
                 }
                 self.park_ended();
+                (x, u, cmd) = (self.x, self.u, self.cmd);
             }
         }
+        store!();
         if self.step == g.n_steps {
             self.end_lanes(|_| Some(Status::Completed));
             return true;
