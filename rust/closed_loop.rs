@@ -225,10 +225,9 @@ where
         self.active & (1u64 << i) != 0
     }
 
-    /// Appends the sample `(x, u, cmd, tau)` at `step` to lane `i`'s log.
+    /// Appends the sample `(x, u, cmd, tau)` at time `t` to lane `i`'s log.
     #[inline(always)]
-    fn record(&mut self, i: usize, x: &[T; N], u: &[T; 2], cmd: &[T; 2], tau: &[T; 2]) {
-        let t = self.step as f64 * self.grid.dt;
+    fn record(&mut self, i: usize, t: f64, x: &[T; N], u: &[T; 2], cmd: &[T; 2], tau: &[T; 2]) {
         if let Some(log) = &mut self.logs[i] {
             log.t.push(t);
             log.x.extend((0..4).map(|j| x[j].lane(i)));
@@ -296,7 +295,7 @@ where
         let t = self.step as f64 * self.grid.dt;
         for i in 0..self.runs {
             if let (true, Some(status)) = (self.is_active(i), status(i)) {
-                self.record(i, &x, &u, &cmd, &tau);
+                self.record(i, t, &x, &u, &cmd, &tau);
                 let inputs = [u[0].lane(i), u[1].lane(i), cmd[0].lane(i), cmd[1].lane(i)];
                 let status = unless_non_finite(status, inputs.iter(), t);
                 self.finish(i, status, &obs);
@@ -304,26 +303,22 @@ where
         }
     }
 
-    /// Ends the running lanes whose step from the current sample `(x, u, cmd, tau)` gave the
+    /// Ends the running lanes whose step from the current sample (in `self`) gave the
     /// non-finite state `next`, at the current step; `logged`: the sample is in the log.
-    #[allow(clippy::too_many_arguments)]
+    // `next` by value and the sample read back from `self`: a reference to one of the loop's
+    // locals handed to a call left out of line keeps that local in memory for the whole
+    // loop, not in registers.
     #[cold]
     #[inline(never)]
-    fn end_non_finite(
-        &mut self,
-        next: &[T; N],
-        logged: bool,
-        x: &[T; N],
-        u: &[T; 2],
-        cmd: &[T; 2],
-        tau: &[T; 2],
-    ) {
+    fn end_non_finite(&mut self, next: [T; N], logged: bool) {
         let t = self.step as f64 * self.grid.dt;
+        let (x, u, cmd) = (self.x, self.u, self.cmd);
+        let tau = self.plant.joint_torques(&x, &cmd);
         let obs = self.observer;
         for i in 0..self.runs {
             if self.is_active(i) && !next.iter().all(|v| v.lane(i).is_finite()) {
                 if !logged {
-                    self.record(i, x, u, cmd, tau);
+                    self.record(i, t, &x, &u, &cmd, &tau);
                 }
                 self.finish(i, Status::NonFinite { t }, &obs);
             }
@@ -363,16 +358,15 @@ where
             self.observer.sample(step, &x, &u, &cmd, &tau);
             let logged = step == next_log;
             if logged {
-                // `record` reads the sample's time from `self.step`.
-                self.step = step;
+                let t = step as f64 * g.dt;
                 for i in 0..self.runs {
                     if self.is_active(i) {
-                        self.record(i, &x, &u, &cmd, &tau);
+                        self.record(i, t, &x, &u, &cmd, &tau);
                     }
                 }
                 next_log = next_log.saturating_add(log_every);
             }
-            let plant = self.plant;
+            let plant = &self.plant;
             // Inlined: a closure left out of line returns its state through memory and
             // stalls every RK4 stage.
             let next = rk4_step(
@@ -384,7 +378,7 @@ where
             let ended_non_finite = !T::all_finite(&next);
             if ended_non_finite {
                 store!();
-                self.end_non_finite(&next, logged, &x, &u, &cmd, &tau);
+                self.end_non_finite(next, logged);
             }
             self.observer.stepped();
             x = next;
@@ -395,7 +389,9 @@ where
                 store!();
                 let t = step as f64 * g.dt;
                 let lim = g.angle_limit;
-                self.end_lanes(|i| {
+                // `move`: by reference, the closure would take the locals' addresses (see
+                // `end_non_finite`).
+                self.end_lanes(move |i| {
                     let (over1, over2) = (a1.lane(i) > lim, a2.lane(i) > lim);
                     let joint = if over1 { 1 } else { 2 };
                     (over1 || over2).then_some(Status::AngleLimit { t, joint })
@@ -431,7 +427,7 @@ where
                     .as_ref()
                     .is_some_and(|l| l.t.last() == Some(&t));
                 if !logged {
-                    self.record(i, &x, &u, &cmd, &tau);
+                    self.record(i, t, &x, &u, &cmd, &tau);
                 }
                 self.finish(i, Status::Interrupted { t }, &obs);
             }
