@@ -347,6 +347,9 @@ pub struct Lumped<T> {
     pub cf1: T,
     pub cf2: T,
     pub cf_k: T,
+    /// Whether any lane has Coulomb friction (`cf1 + cf2 > 0`): tested once here, not in every
+    /// RK4 stage.
+    coulomb: bool,
 }
 
 impl<T: Real> Lumped<T> {
@@ -354,6 +357,7 @@ impl<T: Real> Lumped<T> {
     #[inline(always)]
     pub fn from_fn<'a>(p: impl Fn(usize) -> &'a Lumped<f64>) -> Self {
         let c = |f: fn(&Lumped<f64>) -> f64| T::from_fn(|i| f(p(i)));
+        let (cf1, cf2) = (c(|m| m.cf1), c(|m| m.cf2));
         Lumped {
             p1: c(|m| m.p1),
             p2: c(|m| m.p2),
@@ -363,9 +367,10 @@ impl<T: Real> Lumped<T> {
             p6: c(|m| m.p6),
             b1: c(|m| m.b1),
             b2: c(|m| m.b2),
-            cf1: c(|m| m.cf1),
-            cf2: c(|m| m.cf2),
+            cf1,
+            cf2,
             cf_k: c(|m| m.cf_k),
+            coulomb: !(cf1 + cf2).all_le(0.0),
         }
     }
 }
@@ -377,7 +382,7 @@ impl<T: Real> Lumped<T> {
 #[inline(always)]
 fn joint_friction<T: Real>(p: &Lumped<T>, j1: T, j2: T) -> (T, T) {
     let (v1, v2) = (p.b1 * j1, p.b2 * j2);
-    if (p.cf1 + p.cf2).all_le(0.0) {
+    if !p.coulomb {
         return (v1, v2);
     }
     let atan = crate::fastmath::atan::<T>;
@@ -918,6 +923,7 @@ impl Model {
             cf1: self.cf1,
             cf2: self.cf2,
             cf_k: self.cf_k,
+            coulomb: false,
         };
         Lumped::from_fn(|_| &m)
     }
