@@ -52,7 +52,7 @@
 //! with [`sin_cos_lanes`] on a 2-lane vector, inlined, with one test for both: half the
 //! polynomial instructions, 60 ns per closed-loop step (74 with two scalar pairs).
 
-use crate::lanes::{Lanes, Real};
+use crate::lanes::{Count, Lanes, Real, Width};
 
 /// Beyond this `|x|` (and for NaN and ±∞) [`sin_cos`] calls the standard library.
 /// The reduction is exact in its first steps up to `|k| < 2^20` (`|x| ≈ 1.6e6`); the error
@@ -137,7 +137,10 @@ fn reduced(x: f64) -> (f64, f64) {
 /// same kernels and reduction, lane by lane, and the standard library in the lanes outside
 /// the fast range (NaN, ±∞, `|x| > FAST_RANGE`).
 #[inline(always)]
-pub fn sin_cos_lanes<const L: usize>(x: Lanes<L>) -> (Lanes<L>, Lanes<L>) {
+pub fn sin_cos_lanes<const L: usize>(x: Lanes<L>) -> (Lanes<L>, Lanes<L>)
+where
+    Count<L>: Width,
+{
     if x.abs().all_le(SMALL) {
         // The common case of a balancing pendulum; the full path with k = 0 has these bits.
         return kernel_sin_cos0(x);
@@ -158,7 +161,10 @@ fn outside_fast_range<const L: usize>(
     x: Lanes<L>,
     mut s: Lanes<L>,
     mut c: Lanes<L>,
-) -> (Lanes<L>, Lanes<L>) {
+) -> (Lanes<L>, Lanes<L>)
+where
+    Count<L>: Width,
+{
     for i in 0..L {
         // Written so that NaN takes this branch too.
         let in_range = x.0[i].abs() <= FAST_RANGE;
@@ -180,12 +186,15 @@ impl Trig for f64 {
     /// Both angles in one 2-lane vector: half the polynomial instructions of two calls.
     #[inline(always)]
     fn sin_cos_pair(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
-        let (s, c) = sin_cos_lanes(Lanes([a, b]));
+        let (s, c) = sin_cos_lanes(Lanes::new([a, b]));
         ((s.0[0], c.0[0]), (s.0[1], c.0[1]))
     }
 }
 
-impl<const L: usize> Trig for Lanes<L> {
+impl<const L: usize> Trig for Lanes<L>
+where
+    Count<L>: Width,
+{
     #[inline(always)]
     fn sin_cos_pair(a: Self, b: Self) -> ((Self, Self), (Self, Self)) {
         (sin_cos_lanes(a), sin_cos_lanes(b))
@@ -644,7 +653,7 @@ mod tests {
             let w = [0.2, 1.0, 4.0, 1e3][i % 4];
             let a = (2.0 * rng.next() - 1.0) * w;
             let b = (2.0 * rng.next() - 1.0) * w;
-            let (s, c) = sin_cos_lanes(Lanes([a, b]));
+            let (s, c) = sin_cos_lanes(Lanes::new([a, b]));
             let (p, q) = ((s.0[0], c.0[0]), (s.0[1], c.0[1]));
             let bits = |v: (f64, f64)| (v.0.to_bits(), v.1.to_bits());
             assert_eq!((bits(p), bits(q)), (bits(sin_cos(a)), bits(sin_cos(b))));
@@ -679,7 +688,7 @@ mod tests {
             let bits = |v: (f64, f64)| (v.0.to_bits(), v.1.to_bits());
             assert_eq!(bits(sin_cos(x)), bits(reduced(x)), "{x:e}");
         }
-        let (s, c) = sin_cos_lanes(Lanes([f64::NAN, 0.5]));
+        let (s, c) = sin_cos_lanes(Lanes::new([f64::NAN, 0.5]));
         assert!(s.0[0].is_nan() && c.0[0].is_nan() && (s.0[1], c.0[1]) == sin_cos(0.5));
     }
 
@@ -739,7 +748,7 @@ mod tests {
             if i % 7 == 0 {
                 x[i % 8] = specials[(i / 7) % specials.len()];
             }
-            let (s, c) = sin_cos_lanes(Lanes(x));
+            let (s, c) = sin_cos_lanes(Lanes::new(x));
             for j in 0..8 {
                 assert_eq!(
                     bits((s.0[j], c.0[j])),
@@ -748,7 +757,7 @@ mod tests {
                     x[j]
                 );
             }
-            let (s, c) = sin_cos_lanes(Lanes([x[0], x[1]]));
+            let (s, c) = sin_cos_lanes(Lanes::new([x[0], x[1]]));
             assert_eq!(bits((s.0[1], c.0[1])), bits(sin_cos(x[1])), "{:e}", x[1]);
         }
     }
@@ -841,7 +850,7 @@ mod tests {
             if i % 5 == 0 {
                 x[i % 8] = specials[(i / 5) % specials.len()];
             }
-            let got = atan(Lanes(x));
+            let got = atan(Lanes::new(x));
             for j in 0..8 {
                 assert_eq!(
                     got.0[j].to_bits(),

@@ -117,12 +117,52 @@ impl Real for f64 {
     }
 }
 
-/// `L` values, one per run.
+/// `L` values, one per run, aligned to their size ([`Width`]); build one with
+/// [`Lanes::new`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[repr(transparent)]
-pub struct Lanes<const L: usize>(pub [f64; L]);
+#[repr(C)]
+pub struct Lanes<const L: usize>(pub [f64; L], [<Count<L> as Width>::Align; 0])
+where
+    Count<L>: Width;
 
-impl<const L: usize> Lanes<L> {
+/// The lane counts `Lanes` comes in: 1, 2, 4 and 8.
+pub struct Count<const L: usize>;
+
+/// The alignment of `Lanes<L>`: its size, so that a value never straddles two cache lines.
+/// At `f64`'s 8 bytes, most stack slots of an 8-lane value (64 bytes) straddle two, and so
+/// does one of its AVX2 halves in every other placement: the loops' spills and reloads
+/// then pay for two lines each (measured on the AVX2 batch: about a fifth of a step).
+pub trait Width {
+    /// A zero-sized type of that alignment.
+    type Align: Copy + std::fmt::Debug + PartialEq + Send + Sync + 'static;
+}
+
+macro_rules! width {
+    ($l:literal, $name:ident, $align:literal) => {
+        #[doc(hidden)]
+        #[derive(Debug, Clone, Copy, PartialEq)]
+        #[repr(align($align))]
+        pub struct $name;
+        impl Width for Count<$l> {
+            type Align = $name;
+        }
+    };
+}
+width!(1, Align8, 8);
+width!(2, Align16, 16);
+width!(4, Align32, 32);
+width!(8, Align64, 64);
+
+impl<const L: usize> Lanes<L>
+where
+    Count<L>: Width,
+{
+    /// The lanes `v`.
+    #[inline(always)]
+    pub const fn new(v: [f64; L]) -> Self {
+        Lanes(v, [])
+    }
+
     /// Lane-wise `self > bound`, for the rare paths.
     #[inline(always)]
     pub fn gt(self, bound: Self) -> [bool; L] {
@@ -143,7 +183,10 @@ impl<const L: usize> Lanes<L> {
 macro_rules! lane_op {
     ($trait:ident, $f:ident, $op:tt) => {
         #[allow(clippy::assign_op_pattern)]
-        impl<const L: usize> $trait for Lanes<L> {
+        impl<const L: usize> $trait for Lanes<L>
+        where
+            Count<L>: Width,
+        {
             type Output = Self;
             #[inline(always)]
             fn $f(self, o: Self) -> Self {
@@ -151,7 +194,7 @@ macro_rules! lane_op {
                 for i in 0..L {
                     out[i] = out[i] $op o.0[i];
                 }
-                Lanes(out)
+                Lanes::new(out)
             }
         }
     };
@@ -161,7 +204,10 @@ lane_op!(Sub, sub, -);
 lane_op!(Mul, mul, *);
 lane_op!(Div, div, /);
 
-impl<const L: usize> Neg for Lanes<L> {
+impl<const L: usize> Neg for Lanes<L>
+where
+    Count<L>: Width,
+{
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
@@ -169,18 +215,21 @@ impl<const L: usize> Neg for Lanes<L> {
         for v in &mut out {
             *v = -*v;
         }
-        Lanes(out)
+        Lanes::new(out)
     }
 }
 
-impl<const L: usize> Real for Lanes<L> {
+impl<const L: usize> Real for Lanes<L>
+where
+    Count<L>: Width,
+{
     #[inline(always)]
     fn splat(v: f64) -> Self {
-        Lanes([v; L])
+        Lanes::new([v; L])
     }
     #[inline(always)]
     fn from_fn(f: impl Fn(usize) -> f64) -> Self {
-        Lanes(std::array::from_fn(f))
+        Lanes::new(std::array::from_fn(f))
     }
     #[inline(always)]
     fn abs(self) -> Self {
@@ -188,7 +237,7 @@ impl<const L: usize> Real for Lanes<L> {
         for v in &mut out {
             *v = v.abs();
         }
-        Lanes(out)
+        Lanes::new(out)
     }
     #[inline(always)]
     fn all_le(self, bound: f64) -> bool {
@@ -208,7 +257,7 @@ impl<const L: usize> Real for Lanes<L> {
         for i in 0..L {
             (x[i], y[i]) = f(x[i], b.0[i], c.0[i]);
         }
-        (Lanes(x), Lanes(y))
+        (Lanes::new(x), Lanes::new(y))
     }
     const LANES: usize = L;
     #[inline(always)]
@@ -226,7 +275,7 @@ impl<const L: usize> Real for Lanes<L> {
             // A select on values, not a mask kept in memory: this vectorises.
             out[i] = if a.0[i] < b.0[i] { x.0[i] } else { y.0[i] };
         }
-        Lanes(out)
+        Lanes::new(out)
     }
     #[inline(always)]
     fn max(self, v: Self) -> Self {
@@ -234,7 +283,7 @@ impl<const L: usize> Real for Lanes<L> {
         for i in 0..L {
             out[i] = self.0[i].max(v.0[i]);
         }
-        Lanes(out)
+        Lanes::new(out)
     }
     #[inline(always)]
     fn any_gt(self, bound: Self) -> bool {
@@ -248,7 +297,7 @@ impl<const L: usize> Real for Lanes<L> {
     #[inline(always)]
     #[allow(clippy::eq_op)]
     fn all_finite(values: &[Self]) -> bool {
-        let mut z = Lanes([0.0; L]);
+        let mut z = Lanes::new([0.0; L]);
         for v in values {
             z = z + (*v - *v);
         }
@@ -261,7 +310,7 @@ impl<const L: usize> Real for Lanes<L> {
         for (o, k) in out.as_flattened_mut().iter_mut().zip(k.as_flattened()) {
             *o += *k * c;
         }
-        out.map(Lanes)
+        out.map(Lanes::new)
     }
 }
 
@@ -282,7 +331,7 @@ mod tests {
             1.0,
         ];
         let lims = [1.0, 0.0, 0.0, 2.5, 1.0, f64::INFINITY, 2.0, 0.5];
-        let got = Lanes(xs).clamp_sym(Lanes(lims));
+        let got = Lanes::new(xs).clamp_sym(Lanes::new(lims));
         for i in 0..8 {
             let want = xs[i].clamp(-lims[i], lims[i]);
             assert_eq!(got.0[i].to_bits(), want.to_bits(), "lane {i}");
@@ -291,8 +340,8 @@ mod tests {
 
     #[test]
     fn max_matches_f64_max_lane_by_lane() {
-        let a = Lanes([0.0, 1.0, 2.0, 2.0, -1.0, 5.0, f64::NAN, f64::NAN]);
-        let b = Lanes([f64::NAN, 3.0, 1.0, -1.0, f64::INFINITY, 5.0, 2.0, f64::NAN]);
+        let a = Lanes::new([0.0, 1.0, 2.0, 2.0, -1.0, 5.0, f64::NAN, f64::NAN]);
+        let b = Lanes::new([f64::NAN, 3.0, 1.0, -1.0, f64::INFINITY, 5.0, 2.0, f64::NAN]);
         let got = Real::max(a, b);
         for i in 0..8 {
             assert_eq!(got.0[i].to_bits(), a.0[i].max(b.0[i]).to_bits(), "lane {i}");
@@ -301,14 +350,14 @@ mod tests {
 
     #[test]
     fn reductions() {
-        assert!(Lanes([1.0, 3.0]).any_gt(Lanes([1.5, 2.5])));
-        assert!(!Lanes([1.0, 2.0]).any_gt(Lanes([1.5, 2.5])));
-        assert!(!Lanes([f64::NAN, 2.0]).any_gt(Lanes([1.5, 2.5])));
-        let x = Lanes([1.0, -3.0, f64::MAX, 0.0]);
+        assert!(Lanes::new([1.0, 3.0]).any_gt(Lanes::new([1.5, 2.5])));
+        assert!(!Lanes::new([1.0, 2.0]).any_gt(Lanes::new([1.5, 2.5])));
+        assert!(!Lanes::new([f64::NAN, 2.0]).any_gt(Lanes::new([1.5, 2.5])));
+        let x = Lanes::new([1.0, -3.0, f64::MAX, 0.0]);
         assert!(Lanes::all_finite(&[x, x]));
-        let y = Lanes([1.0, f64::INFINITY, 0.0, 0.0]);
+        let y = Lanes::new([1.0, f64::INFINITY, 0.0, 0.0]);
         assert!(!Lanes::all_finite(&[x, y]));
-        assert!(!Lanes::all_finite(&[Lanes([-f64::INFINITY])]));
-        assert!(!Lanes::all_finite(&[Lanes([f64::NAN])]));
+        assert!(!Lanes::all_finite(&[Lanes::new([-f64::INFINITY])]));
+        assert!(!Lanes::all_finite(&[Lanes::new([f64::NAN])]));
     }
 }

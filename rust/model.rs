@@ -946,7 +946,7 @@ impl Model {
     pub fn accel(&self, x: &State, m: Vec2) -> Vec2 {
         // The crate's own sine/cosine (within 1 ulp of std, the same bits on every machine).
         // Both angles in one 2-lane vector: half the polynomial instructions of two calls.
-        let (s, c) = crate::fastmath::sin_cos_lanes(crate::lanes::Lanes([x[0], x[2]]));
+        let (s, c) = crate::fastmath::sin_cos_lanes(crate::lanes::Lanes::new([x[0], x[2]]));
         let (sc1, sc2) = ((s.0[0], c.0[0]), (s.0[1], c.0[1]));
         let (a1, a2) = accel(&self.lumped(), sc1, sc2, x[1], x[3], m[0], m[1]);
         Vec2::new(a1, a2)

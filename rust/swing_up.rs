@@ -521,7 +521,7 @@ mod tests {
         ] {
             assert!((wrap(a) - w).abs() < 1e-12, "{a}: {}", wrap(a));
         }
-        let lanes = wrap(crate::lanes::Lanes([0.1, TAU + 0.1, -PI, 7.0]));
+        let lanes = wrap(crate::lanes::Lanes::new([0.1, TAU + 0.1, -PI, 7.0]));
         for (i, a) in [0.1, TAU + 0.1, -PI, 7.0].into_iter().enumerate() {
             assert_eq!(lanes.0[i].to_bits(), wrap(a).to_bits());
         }
