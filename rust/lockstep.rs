@@ -74,12 +74,17 @@ impl Isa {
         }
     }
 
-    /// Runs per group: eight 8-byte lanes fill one AVX-512 vector and two AVX2 ones; with
-    /// SSE2's sixteen 128-bit registers, four lanes keep the state out of memory.
-    pub fn lanes(self) -> usize {
-        match self {
-            Isa::Sse2 => 4,
-            Isa::Avx2 | Isa::Avx512 => 8,
+    /// Runs per group, for links with motors or without. Bare links: two vectors per value
+    /// on SSE2 and AVX2 (two independent chains hide the arithmetic's latency), one on
+    /// AVX-512. With motors one vector per value everywhere: at two, the six states and the
+    /// motors' coefficients spill so much more that the group runs slower per run-step.
+    pub fn lanes(self, motors: bool) -> usize {
+        match (self, motors) {
+            (Isa::Sse2, false) => 4,
+            (Isa::Sse2, true) => 2,
+            (Isa::Avx2, false) => 8,
+            (Isa::Avx2, true) => 4,
+            (Isa::Avx512, _) => 8,
         }
     }
 }
@@ -104,19 +109,25 @@ pub(crate) struct Keep {
 /// A run's ending.
 pub(crate) type RunEnd = Ended<RunSummary>;
 
-/// Runs `runs` (at most `isa.lanes()`, or one with `isa = None`: `f64`, no lanes) through the
-/// closed loop. `None` for a run still going when `stop` was set.
+/// Runs `runs` (at most `isa.lanes(..)` for their plant kind, or one with `isa = None`: `f64`,
+/// no lanes) through the closed loop. `None` for a run still going when `stop` was set.
 pub(crate) fn run_group(
     isa: Option<Isa>,
     runs: &[LaneRun],
     keep: Keep,
     stop: &AtomicBool,
 ) -> Vec<Option<RunEnd>> {
+    assert!(!runs.is_empty(), "a group holds a run");
+    let motors = runs[0].prepared.has_motors();
     let Some(isa) = isa else {
         assert!(runs.len() == 1, "one run at a time without lanes");
-        return run_lanes::<f64>(runs, keep, stop);
+        return if motors {
+            with_motors::<f64>(runs, keep, stop)
+        } else {
+            rigid::<f64>(runs, keep, stop)
+        };
     };
-    assert!(runs.len() <= isa.lanes() && !runs.is_empty());
+    assert!(runs.len() <= isa.lanes(motors));
     // Checked here, not only where the batch chose `isa`: this is what makes the calls below
     // sound (the detection is cached; one load per group).
     assert!(
@@ -124,59 +135,90 @@ pub(crate) fn run_group(
         "{} is not available on this CPU",
         isa.name()
     );
-    match isa {
-        Isa::Sse2 => run_lanes::<Lanes<4>>(runs, keep, stop),
+    match (isa, motors) {
+        (Isa::Sse2, false) => sse2_rigid(runs, keep, stop),
+        (Isa::Sse2, true) => sse2_motors(runs, keep, stop),
+        // SAFETY (each AVX call): the CPU has every feature the function enables
+        // (`is_available` above).
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU has every feature `run_avx512` enables (`is_available` above).
-        Isa::Avx512 => unsafe { run_avx512(runs, keep, stop) },
+        (Isa::Avx2, false) => unsafe { avx2_rigid(runs, keep, stop) },
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: the CPU has AVX2 (`is_available` above).
-        Isa::Avx2 => unsafe { run_avx2(runs, keep, stop) },
+        (Isa::Avx2, true) => unsafe { avx2_motors(runs, keep, stop) },
+        #[cfg(target_arch = "x86_64")]
+        (Isa::Avx512, false) => unsafe { avx512_rigid(runs, keep, stop) },
+        #[cfg(target_arch = "x86_64")]
+        (Isa::Avx512, true) => unsafe { avx512_motors(runs, keep, stop) },
         #[cfg(not(target_arch = "x86_64"))]
         _ => unreachable!("only SSE2 is available off x86-64"),
     }
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-unsafe fn run_avx512(runs: &[LaneRun], keep: Keep, stop: &AtomicBool) -> Vec<Option<RunEnd>> {
-    run_lanes::<Lanes<8>>(runs, keep, stop)
+// One function per instruction set and plant kind, at the widths of `Isa::lanes`, each
+// holding one copy of the loop.
+
+#[inline(never)]
+fn sse2_rigid(runs: &[LaneRun], keep: Keep, stop: &AtomicBool) -> Vec<Option<RunEnd>> {
+    rigid::<Lanes<4>>(runs, keep, stop)
+}
+
+#[inline(never)]
+fn sse2_motors(runs: &[LaneRun], keep: Keep, stop: &AtomicBool) -> Vec<Option<RunEnd>> {
+    with_motors::<Lanes<2>>(runs, keep, stop)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn run_avx2(runs: &[LaneRun], keep: Keep, stop: &AtomicBool) -> Vec<Option<RunEnd>> {
-    run_lanes::<Lanes<8>>(runs, keep, stop)
+unsafe fn avx2_rigid(runs: &[LaneRun], keep: Keep, stop: &AtomicBool) -> Vec<Option<RunEnd>> {
+    rigid::<Lanes<8>>(runs, keep, stop)
 }
 
-/// The group's runs in the lanes of `T`, on the plant kind of the first (every run of a group
-/// has it).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn avx2_motors(runs: &[LaneRun], keep: Keep, stop: &AtomicBool) -> Vec<Option<RunEnd>> {
+    with_motors::<Lanes<4>>(runs, keep, stop)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+unsafe fn avx512_rigid(runs: &[LaneRun], keep: Keep, stop: &AtomicBool) -> Vec<Option<RunEnd>> {
+    rigid::<Lanes<8>>(runs, keep, stop)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+unsafe fn avx512_motors(runs: &[LaneRun], keep: Keep, stop: &AtomicBool) -> Vec<Option<RunEnd>> {
+    with_motors::<Lanes<8>>(runs, keep, stop)
+}
+
+/// The group's runs on bare links, in the lanes of `T`. Lanes past the last run repeat it:
+/// valid numbers, parked before the first step.
 #[inline(always)]
-fn run_lanes<T: Trig + Send + 'static>(
+fn rigid<T: Trig + Send + 'static>(
     runs: &[LaneRun],
     keep: Keep,
     stop: &AtomicBool,
 ) -> Vec<Option<RunEnd>> {
-    // Lanes past the last run repeat it: valid numbers, parked before the first step.
-    let run = |i: usize| &runs[i.min(runs.len() - 1)];
-    match runs[0].prepared.setup {
-        Setup::Rigid(..) => {
-            let part = |i: usize| match &run(i).prepared.setup {
-                Setup::Rigid(p, x) => (p, x),
-                Setup::Motors(..) => unreachable!("a group holds one plant kind"),
-            };
-            let plant = RigidPlant::<T>::from_fn(|i| part(i).0);
-            drive::<T, 4, _>(runs, plant, |i| *part(i).1, keep, stop)
-        }
-        Setup::Motors(..) => {
-            let part = |i: usize| match &run(i).prepared.setup {
-                Setup::Motors(p, x) => (p, x),
-                Setup::Rigid(..) => unreachable!("a group holds one plant kind"),
-            };
-            let plant = MotorPlant::<T>::from_fn(|i| part(i).0);
-            drive::<T, 6, _>(runs, plant, |i| *part(i).1, keep, stop)
-        }
-    }
+    let part = |i: usize| match &runs[i.min(runs.len() - 1)].prepared.setup {
+        Setup::Rigid(p, x) => (p, x),
+        Setup::Motors(..) => unreachable!("a group holds one plant kind"),
+    };
+    let plant = RigidPlant::<T>::from_fn(|i| part(i).0);
+    drive::<T, 4, _>(runs, plant, |i| *part(i).1, keep, stop)
+}
+
+/// The group's runs on links with motors, in the lanes of `T` (as [`rigid`]).
+#[inline(always)]
+fn with_motors<T: Trig + Send + 'static>(
+    runs: &[LaneRun],
+    keep: Keep,
+    stop: &AtomicBool,
+) -> Vec<Option<RunEnd>> {
+    let part = |i: usize| match &runs[i.min(runs.len() - 1)].prepared.setup {
+        Setup::Motors(p, x) => (p, x),
+        Setup::Rigid(..) => unreachable!("a group holds one plant kind"),
+    };
+    let plant = MotorPlant::<T>::from_fn(|i| part(i).0);
+    drive::<T, 6, _>(runs, plant, |i| *part(i).1, keep, stop)
 }
 
 /// Builds the loop of `plant` and runs it to its end or to `stop`.

@@ -271,6 +271,11 @@ pub(crate) struct Prepared {
 }
 
 impl Prepared {
+    /// Whether the plant has motors.
+    pub(crate) fn has_motors(&self) -> bool {
+        matches!(self.setup, Setup::Motors(..))
+    }
+
     /// Where a parked lane of this run rests: at the reference angles, everything else zero.
     pub(crate) fn rest<const N: usize>(&self) -> [f64; N] {
         let r = self.controller.x_ref();

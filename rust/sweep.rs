@@ -530,11 +530,11 @@ impl Batch {
         let Some(isa) = self.isa else {
             return (0..plans.len()).map(|i| Work(None, i..i + 1)).collect();
         };
-        let mut work: Vec<Work> = Vec::with_capacity(plans.len().div_ceil(isa.lanes()));
+        let mut work: Vec<Work> = Vec::with_capacity(plans.len().div_ceil(isa.lanes(false)));
         for (i, p) in plans.iter().enumerate() {
             match work.last_mut() {
                 Some(Work(_, g))
-                    if g.len() < isa.lanes()
+                    if g.len() < isa.lanes(checked(&plans[g.start]).run.has_motors())
                         && checked(&plans[g.start]).shares_lanes_with(checked(p)) =>
                 {
                     g.end = i + 1
