@@ -131,7 +131,7 @@ pub struct Count<const L: usize>;
 /// The alignment of `Lanes<L>`: its size, so that a value never straddles two cache lines.
 /// At `f64`'s 8 bytes, most stack slots of an 8-lane value (64 bytes) straddle two, and so
 /// does one of its AVX2 halves in every other placement: the loops' spills and reloads
-/// then pay for two lines each (measured on the AVX2 batch: about a fifth of a step).
+/// then pay for two lines each.
 pub trait Width {
     /// A zero-sized type of that alignment.
     type Align: Copy + std::fmt::Debug + PartialEq + Send + Sync + 'static;

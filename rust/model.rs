@@ -923,7 +923,7 @@ impl Model {
             cf1: self.cf1,
             cf2: self.cf2,
             cf_k: self.cf_k,
-            coulomb: false,
+            coulomb: !(self.cf1 + self.cf2).all_le(0.0),
         };
         Lumped::from_fn(|_| &m)
     }
