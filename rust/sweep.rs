@@ -35,6 +35,7 @@ use nalgebra::Matrix2x4;
 use rayon::prelude::*;
 use std::collections::HashMap;
 use std::fmt;
+use std::hash::{BuildHasherDefault, Hasher};
 use std::ops::Range;
 use std::sync::atomic::AtomicBool;
 
@@ -110,6 +111,35 @@ fn checked(p: &std::result::Result<Plan, RunError>) -> &Plan {
 
 /// What a designed gain depends on: offsets into links, n, q, r.
 type DesignKey = [usize; 7];
+
+/// The distinct designs of a batch, by key.
+type Designs<V> = HashMap<DesignKey, V, BuildHasherDefault<OffsetHasher>>;
+
+/// Multiplicative hashing (Knuth, TAOCP vol. 3, 6.4: the word times 2^64 / φ, rotated in),
+/// one multiply per word. The keys are offsets into the caller's own arrays, so there is no
+/// adversary for the standard library's SipHash to defend against, and each run's key is
+/// hashed twice while the batch is set up.
+#[derive(Debug, Default, Clone, Copy)]
+struct OffsetHasher(u64);
+
+impl Hasher for OffsetHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut word = [0u8; 8];
+            word[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(word));
+        }
+    }
+    fn write_u64(&mut self, n: u64) {
+        self.0 = (self.0.rotate_left(26) ^ n).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+    fn write_usize(&mut self, n: usize) {
+        self.write_u64(n as u64);
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
 
 /// One run, checked and ready to go.
 struct Plan {
@@ -310,13 +340,21 @@ impl Batch {
 
     /// The multi-index of run `run` in the batch shape.
     pub fn index_of(&self, run: usize) -> Vec<usize> {
-        let mut index = vec![0; self.shape.len()];
+        let mut index = Vec::new();
+        self.write_index(run, &mut index);
+        index
+    }
+
+    /// [`Batch::index_of`] into `index`: planning reuses one buffer per thread rather than
+    /// allocating an index per run.
+    fn write_index(&self, run: usize, index: &mut Vec<usize>) {
+        index.clear();
+        index.resize(self.shape.len(), 0);
         let mut rest = run;
         for d in (0..self.shape.len()).rev() {
             index[d] = rest % self.shape[d];
             rest /= self.shape[d];
         }
-        index
     }
 
     fn model_at(&self, index: &[usize]) -> Result<Model> {
@@ -373,11 +411,13 @@ impl Batch {
     fn designs(
         &self,
         runs: &Range<usize>,
-    ) -> std::result::Result<HashMap<DesignKey, Matrix2x4<f64>>, RunError> {
-        let mut first: HashMap<DesignKey, usize> = HashMap::new();
+    ) -> std::result::Result<Designs<Matrix2x4<f64>>, RunError> {
+        let mut first: Designs<usize> = Designs::default();
         let mut order: Vec<(DesignKey, usize)> = Vec::new();
+        let mut index = Vec::new();
         for run in runs.clone() {
-            let key = self.design_key(&self.index_of(run));
+            self.write_index(run, &mut index);
+            let key = self.design_key(&index);
             if let std::collections::hash_map::Entry::Vacant(e) = first.entry(key) {
                 e.insert(run);
                 order.push((key, run));
@@ -407,41 +447,44 @@ impl Batch {
                     .map_err(|e| self.run_error(run, e))
             })
             .collect();
-        let mut out = HashMap::with_capacity(order.len());
+        let mut out = Designs::with_capacity_and_hasher(order.len(), Default::default());
         for ((key, _), k) in order.into_iter().zip(gains) {
             out.insert(key, k?);
         }
         Ok(out)
     }
 
+    /// Run `run`'s plan (`index`: a buffer for its index).
     fn plan(
         &self,
         run: usize,
-        designs: &HashMap<DesignKey, Matrix2x4<f64>>,
+        index: &mut Vec<usize>,
+        designs: &Designs<Matrix2x4<f64>>,
     ) -> std::result::Result<Plan, RunError> {
-        let index = self.index_of(run);
+        self.write_index(run, index);
+        let index: &[usize] = index;
         let lk = &self.lookups;
         let setup = || -> Result<Plan> {
-            let model = self.model_at(&index)?;
-            let x0 = self.spec.x0.values[lk.x0.offset(&index)];
+            let model = self.model_at(index)?;
+            let x0 = self.spec.x0.values[lk.x0.offset(index)];
             let mut cfg = self.spec.base.clone();
-            cfg.motors = self.motors_at(&index)?;
+            cfg.motors = self.motors_at(index)?;
             if let (Some(c), Some(l)) = (&self.spec.control_dt, &lk.control_dt) {
-                cfg.control_dt = Some(c.values[l.offset(&index)]);
+                cfg.control_dt = Some(c.values[l.offset(index)]);
             }
             // A controller holds its own gain (or none).
             if cfg.controller.is_none() {
                 cfg.k = Some(match (&self.spec.k, &lk.k) {
-                    (Some(k), Some(l)) => k.values[l.offset(&index)],
-                    _ => designs[&self.design_key(&index)],
+                    (Some(k), Some(l)) => k.values[l.offset(index)],
+                    _ => designs[&self.design_key(index)],
                 });
             }
             // usize::MAX: the simulator keeps only its first and last samples.
             cfg.log_every = self.spec.log_every.unwrap_or(usize::MAX);
             Ok(Plan {
                 run: prepare(&model, &x0, &cfg)?,
-                q: self.spec.q.values[lk.q.offset(&index)],
-                r: self.spec.r.values[lk.r.offset(&index)],
+                q: self.spec.q.values[lk.q.offset(index)],
+                r: self.spec.r.values[lk.r.offset(index)],
             })
         };
         setup().map_err(|e| self.run_error(run, e))
@@ -474,7 +517,7 @@ impl Batch {
             let designs = if self.spec.k.is_none() && self.spec.base.controller.is_none() {
                 self.designs(&runs)?
             } else {
-                HashMap::new()
+                Designs::default()
             };
             // Set up and run in blocks: a run's plan (its simulator, a few kB) lives only
             // while its block runs, so memory in flight is bounded by the block, not by the
@@ -486,7 +529,7 @@ impl Batch {
                 // them, not copies.
                 let mut plans: Vec<std::result::Result<Plan, RunError>> = block
                     .into_par_iter()
-                    .map(|run| self.plan(run, &designs))
+                    .map_init(Vec::new, |index, run| self.plan(run, index, &designs))
                     .collect();
                 // The first bad run in run order is the error returned.
                 if let Some(bad) = plans.iter().position(|p| p.is_err()) {
