@@ -328,12 +328,10 @@ fn check_underactuated(cfg: &SimConfig, j: usize) -> Result<()> {
     Ok(())
 }
 
-/// `cfg` with the feedback of its `controller` in `k`, `x_ref`, `u_ref` and `pid` (so that
-/// one set of checks holds for both ways of giving it), and the law's feed-forward terms.
-fn unfold(model: &Model, cfg: &SimConfig) -> Result<(SimConfig, Vec<Term>)> {
-    let Some(law) = &cfg.controller else {
-        return Ok((cfg.clone(), Vec::new()));
-    };
+/// `cfg` with the feedback of its controller `law` in `k`, `x_ref`, `u_ref` and `pid` (so
+/// that one set of checks holds for both ways of giving it), and the law's feed-forward
+/// terms.
+fn unfold(model: &Model, cfg: &SimConfig, law: &Law) -> Result<(SimConfig, Vec<Term>)> {
     let given = [
         ("K", cfg.k.is_some()),
         ("x_ref", cfg.x_ref != State::zeros()),
@@ -385,8 +383,16 @@ fn unfold(model: &Model, cfg: &SimConfig) -> Result<(SimConfig, Vec<Term>)> {
 pub(crate) fn prepare(model: &Model, x0: &State, cfg: &SimConfig) -> Result<Prepared> {
     check_i0(cfg)?;
     let law = cfg.controller.clone();
-    let (cfg, terms) = unfold(model, cfg)?;
-    let cfg = &cfg;
+    // Without a controller, `cfg` itself: a batch plans each of its runs through here.
+    let unfolded;
+    let (cfg, terms) = match &law {
+        None => (cfg, Vec::new()),
+        Some(l) => {
+            let (c, terms) = unfold(model, cfg, l)?;
+            unfolded = c;
+            (&unfolded, terms)
+        }
+    };
     let mut c = check(model, x0, cfg)?;
     if let Some(j) = model.actuated().passive() {
         check_underactuated(cfg, j)?;
