@@ -345,7 +345,9 @@ fn batch_summary() {
     setup.base.t_end = 0.0;
     setup.simd = Simd::Auto;
     let batch = Batch::new(setup).unwrap();
-    let t = best_of(3, || {
+    // Best of 10, not 3: a pass takes milliseconds, and on a shared host the best of 3 of
+    // so short a pass still carries its noise.
+    let t = best_of(10, || {
         black_box(batch.run(Some(1)).unwrap());
     });
     println!(
