@@ -16,7 +16,7 @@ use crate::control::Controller;
 use crate::fastmath::Trig;
 use crate::lanes::{Lanes, Real};
 use crate::law::{build, Drive};
-use crate::plant::{MotorPlant, Plant, RigidPlant};
+use crate::plant::{MotorPlant, Plant, PlantKind, RigidPlant};
 use crate::sim::{Prepared, Setup, STEPS_PER_POLL};
 use crate::summary::{RunSummary, Summary};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -74,16 +74,16 @@ impl Isa {
         }
     }
 
-    /// Runs per group, for links with motors or without. Bare links: two vectors per value
-    /// on SSE2 and AVX2 (two independent chains hide the arithmetic's latency), one on
-    /// AVX-512. With motors one vector per value everywhere: at two, the six states and the
-    /// motors' coefficients spill so much more that the group runs slower per run-step.
-    pub fn lanes(self, motors: bool) -> usize {
-        match (self, motors) {
-            (Isa::Sse2, false) => 4,
-            (Isa::Sse2, true) => 2,
-            (Isa::Avx2, false) => 8,
-            (Isa::Avx2, true) => 4,
+    /// Runs per group of `plant`. Bare links: two vectors per value on SSE2 and AVX2 (two
+    /// independent chains hide the arithmetic's latency), one on AVX-512. With motors one
+    /// vector per value everywhere: at two, the six states and the motors' coefficients
+    /// spill so much more that the group runs slower per run-step.
+    pub fn lanes(self, plant: PlantKind) -> usize {
+        match (self, plant) {
+            (Isa::Sse2, PlantKind::Rigid) => 4,
+            (Isa::Sse2, PlantKind::Motors) => 2,
+            (Isa::Avx2, PlantKind::Rigid) => 8,
+            (Isa::Avx2, PlantKind::Motors) => 4,
             (Isa::Avx512, _) => 8,
         }
     }
@@ -118,16 +118,15 @@ pub(crate) fn run_group(
     stop: &AtomicBool,
 ) -> Vec<Option<RunEnd>> {
     assert!(!runs.is_empty(), "a group holds a run");
-    let motors = runs[0].prepared.has_motors();
+    let plant = runs[0].prepared.plant_kind();
     let Some(isa) = isa else {
         assert!(runs.len() == 1, "one run at a time without lanes");
-        return if motors {
-            with_motors::<f64>(runs, keep, stop)
-        } else {
-            rigid::<f64>(runs, keep, stop)
+        return match plant {
+            PlantKind::Rigid => rigid::<f64>(runs, keep, stop),
+            PlantKind::Motors => with_motors::<f64>(runs, keep, stop),
         };
     };
-    assert!(runs.len() <= isa.lanes(motors));
+    assert!(runs.len() <= isa.lanes(plant));
     // Checked here, not only where the batch chose `isa`: this is what makes the calls below
     // sound (the detection is cached; one load per group).
     assert!(
@@ -135,19 +134,19 @@ pub(crate) fn run_group(
         "{} is not available on this CPU",
         isa.name()
     );
-    match (isa, motors) {
-        (Isa::Sse2, false) => sse2_rigid(runs, keep, stop),
-        (Isa::Sse2, true) => sse2_motors(runs, keep, stop),
+    match (isa, plant) {
+        (Isa::Sse2, PlantKind::Rigid) => sse2_rigid(runs, keep, stop),
+        (Isa::Sse2, PlantKind::Motors) => sse2_motors(runs, keep, stop),
         // SAFETY (each AVX call): the CPU has every feature the function enables
         // (`is_available` above).
         #[cfg(target_arch = "x86_64")]
-        (Isa::Avx2, false) => unsafe { avx2_rigid(runs, keep, stop) },
+        (Isa::Avx2, PlantKind::Rigid) => unsafe { avx2_rigid(runs, keep, stop) },
         #[cfg(target_arch = "x86_64")]
-        (Isa::Avx2, true) => unsafe { avx2_motors(runs, keep, stop) },
+        (Isa::Avx2, PlantKind::Motors) => unsafe { avx2_motors(runs, keep, stop) },
         #[cfg(target_arch = "x86_64")]
-        (Isa::Avx512, false) => unsafe { avx512_rigid(runs, keep, stop) },
+        (Isa::Avx512, PlantKind::Rigid) => unsafe { avx512_rigid(runs, keep, stop) },
         #[cfg(target_arch = "x86_64")]
-        (Isa::Avx512, true) => unsafe { avx512_motors(runs, keep, stop) },
+        (Isa::Avx512, PlantKind::Motors) => unsafe { avx512_motors(runs, keep, stop) },
         #[cfg(not(target_arch = "x86_64"))]
         _ => unreachable!("only SSE2 is available off x86-64"),
     }

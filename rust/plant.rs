@@ -18,6 +18,15 @@ use crate::motor::{Motor, Mounting};
 use crate::state_space::eigenvalues;
 use nalgebra::DMatrix;
 
+/// Which plant a run has: what sets how many runs share a lock-step group.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlantKind {
+    /// The links driven by torques ([`RigidPlant`]).
+    Rigid,
+    /// The links driven by DC motors, with their currents as states ([`MotorPlant`]).
+    Motors,
+}
+
 /// What the closed loop needs of a plant with `N` states (the first four are always
 /// `[a1, a1', a2, a2']`), in number type `T`.
 pub trait Plant<T: Real, const N: usize>: Copy {

@@ -20,7 +20,7 @@ use crate::law::{build, start, Drive, Law, Start, Term};
 use crate::model::{InputKind, Model, State, Vec2};
 use crate::motor::Motor;
 use crate::pid::Pid;
-use crate::plant::{unstable_step, MotorPlant, Plant, RigidPlant};
+use crate::plant::{unstable_step, MotorPlant, Plant, PlantKind, RigidPlant};
 pub use crate::record::MAX_SAMPLES;
 use crate::record::{log_buffers, log_samples};
 pub use crate::status::{Status, STATUS_NAMES};
@@ -271,9 +271,12 @@ pub(crate) struct Prepared {
 }
 
 impl Prepared {
-    /// Whether the plant has motors.
-    pub(crate) fn has_motors(&self) -> bool {
-        matches!(self.setup, Setup::Motors(..))
+    /// Which plant the run has.
+    pub(crate) fn plant_kind(&self) -> PlantKind {
+        match self.setup {
+            Setup::Rigid(..) => PlantKind::Rigid,
+            Setup::Motors(..) => PlantKind::Motors,
+        }
     }
 
     /// Where a parked lane of this run rests: at the reference angles, everything else zero.

@@ -27,6 +27,7 @@ use crate::error::{Error, Result};
 use crate::lockstep::{run_group, Isa, Keep, LaneRun, RunEnd};
 use crate::model::{Model, State};
 use crate::motor::Motor;
+use crate::plant::PlantKind;
 use crate::pool::thread_pool;
 use crate::record::log_samples;
 use crate::sim::{prepare, time_grid, Prepared, Setup};
@@ -573,11 +574,12 @@ impl Batch {
         let Some(isa) = self.isa else {
             return (0..plans.len()).map(|i| Work(None, i..i + 1)).collect();
         };
-        let mut work: Vec<Work> = Vec::with_capacity(plans.len().div_ceil(isa.lanes(false)));
+        let mut work: Vec<Work> =
+            Vec::with_capacity(plans.len().div_ceil(isa.lanes(PlantKind::Rigid)));
         for (i, p) in plans.iter().enumerate() {
             match work.last_mut() {
                 Some(Work(_, g))
-                    if g.len() < isa.lanes(checked(&plans[g.start]).run.has_motors())
+                    if g.len() < isa.lanes(checked(&plans[g.start]).run.plant_kind())
                         && checked(&plans[g.start]).shares_lanes_with(checked(p)) =>
                 {
                     g.end = i + 1
