@@ -154,13 +154,13 @@ impl Plan {
     /// structure.
     fn shares_lanes_with(&self, other: &Plan) -> bool {
         let (a, b) = (&self.run, &other.run);
-        // Motors or not, and which joint is passive.
-        let kind = |s: &Setup| match s {
-            Setup::Rigid(p, _) => (false, p.passive),
-            Setup::Motors(p, _) => (true, p.passive),
+        let passive = |s: &Setup| match s {
+            Setup::Rigid(p, _) => p.passive,
+            Setup::Motors(p, _) => p.passive,
         };
         a.grid == b.grid
-            && kind(&a.setup) == kind(&b.setup)
+            && a.plant_kind() == b.plant_kind()
+            && passive(&a.setup) == passive(&b.setup)
             && a.controller.shares_lanes_with(&b.controller)
     }
 }
