@@ -9,7 +9,8 @@
 //!
 //! `Lanes` is plain arrays and loops. Inlined into a function compiled for a wider
 //! instruction set (see `lockstep`), LLVM turns each loop into one or a few vector
-//! instructions; nothing here names an instruction set. There is no `mul_add`: Rust never
+//! instructions; nothing here names an instruction set, except that on x86-64 one run's
+//! [`Real::opaque`] names the register its value stays in. There is no `mul_add`: Rust never
 //! fuses `a * b + c` on its own, so enabling AVX2 or AVX-512 changes speed, never bits.
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
@@ -55,6 +56,14 @@ pub trait Real:
     /// over lanes, has its lanes unrolled first and is then vectorized across the
     /// components, with gathers (AVX-512 masks a 6-component state into 8-wide vectors).
     fn add_scaled<const N: usize>(x: &[Self; N], k: &[Self; N], c: f64) -> [Self; N];
+    /// The value itself, through a wall the optimiser cannot see across: no instruction, no
+    /// change of value. For one run (`f64`), LLVM's SLP vectorizer would pack the two links'
+    /// formulas into 2-lane vectors; wherever the links meet (`a2' - a1'`, `t1 - t2`, the 2x2
+    /// solve) the packs cross lanes, a shuffle each, and a shuffle between two arithmetic
+    /// operations waits out bypass delays too. A single run is one chain of dependent
+    /// operations (each RK4 stage waits for the last), so every such shuffle lengthens its
+    /// step. For lanes, the value itself: lanes never cross.
+    fn opaque(self) -> Self;
 }
 
 impl Real for f64 {
@@ -111,9 +120,37 @@ impl Real for f64 {
     fn all_finite(values: &[Self]) -> bool {
         values.iter().all(|v| v.is_finite())
     }
+    /// The angles (components 0 and 2 of every plant's state) [`opaque`](Real::opaque): they
+    /// go to the sine/cosine kernel as a pair, and packed with their rates instead, as
+    /// components 0, 1 and 2, 3 lie in memory, every RK4 stage would unpack them.
     #[inline(always)]
     fn add_scaled<const N: usize>(x: &[Self; N], k: &[Self; N], c: f64) -> [Self; N] {
-        std::array::from_fn(|j| x[j] + k[j] * c)
+        std::array::from_fn(|j| {
+            let v = x[j] + k[j] * c;
+            if j == 0 || j == 2 {
+                v.opaque()
+            } else {
+                v
+            }
+        })
+    }
+    #[inline(always)]
+    fn opaque(self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let mut v = self;
+            // SAFETY: an empty template: `v` stays in its register; no memory, stack or flags.
+            unsafe {
+                std::arch::asm!(
+                    "/* {0} */",
+                    inout(xmm_reg) v,
+                    options(pure, nomem, nostack, preserves_flags)
+                );
+            }
+            v
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        self
     }
 }
 
@@ -312,6 +349,10 @@ where
         }
         out.map(Lanes::new)
     }
+    #[inline(always)]
+    fn opaque(self) -> Self {
+        self
+    }
 }
 
 #[cfg(test)]
@@ -335,6 +376,36 @@ mod tests {
         for i in 0..8 {
             let want = xs[i].clamp(-lims[i], lims[i]);
             assert_eq!(got.0[i].to_bits(), want.to_bits(), "lane {i}");
+        }
+    }
+
+    #[test]
+    fn opaque_and_add_scaled_keep_every_bit() {
+        let xs = [
+            -0.0,
+            f64::MIN_POSITIVE / 3.0,
+            f64::from_bits(0x7ff8_0000_dead_beef),
+            f64::from_bits(0xfff0_0000_0000_0001),
+            -f64::INFINITY,
+            f64::MAX,
+            1.0 / 3.0,
+            -2.5e-300,
+        ];
+        for x in xs {
+            assert_eq!(x.opaque().to_bits(), x.to_bits(), "{x:e}");
+            assert_eq!(Lanes::new([x; 2]).opaque().0[1].to_bits(), x.to_bits());
+        }
+        // The components that go through the wall and those that do not: the same sums
+        // (inputs hidden from constant folding, which need not keep a NaN's payload).
+        let x: [f64; 6] = std::hint::black_box(std::array::from_fn(|j| xs[j]));
+        let k: [f64; 6] = std::hint::black_box(std::array::from_fn(|j| xs[j + 2]));
+        let got = f64::add_scaled(&x, &k, 0.37);
+        for j in 0..6 {
+            assert_eq!(
+                got[j].to_bits(),
+                (x[j] + k[j] * 0.37).to_bits(),
+                "component {j}"
+            );
         }
     }
 
