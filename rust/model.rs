@@ -431,11 +431,10 @@ pub fn accel<T: Real>(
     // sin/cos of the difference from the two pairs: saves a third sin_cos per stage.
     let s12 = s1 * c2 - c1 * s2;
     let c12 = c1 * c2 + s1 * s2;
-    // The division first: it is the longest wait, and the rate terms do not need it.
-    let off = mass_off(p, c12);
-    let inv_det = T::splat(1.0) / (p.p1 * p.p2 - off * off);
     let (h1, h2) = bias(p, w1, w2, s1, s2, s12);
     let (r1, r2) = ((h1 + m1).opaque(), (h2 + m2).opaque());
+    let off = mass_off(p, c12);
+    let inv_det = T::splat(1.0) / (p.p1 * p.p2 - off * off);
     (
         ((p.p2 * r1 - off * r2) * inv_det).opaque(),
         ((p.p1 * r2 - off * r1) * inv_det).opaque(),
